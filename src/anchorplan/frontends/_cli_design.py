@@ -98,6 +98,12 @@ def design(
             raise InputError(f"simulation.solvers[{index}]", name, exc.reason) from None
     folder = out or Path("anchorplan-results") / loaded.name
     partial = folder.with_name(folder.name + ".partial") if resume else None
+    from anchorplan.frontends._guard import referenced_files, refuse_overwriting_inputs
+
+    source = Path(scenario or DEFAULT_EXAMPLE)
+    inputs = referenced_files(source) if source.is_file() else []
+    refuse_overwriting_inputs(inputs, folders={"--out": folder},
+                              scratch={"--out (its checkpoint folder)": partial} if partial else None)
     started = time.perf_counter()
     with Progress(
         TextColumn("[bold]simulating[/]"), BarColumn(), MofNCompleteColumn(), TextColumn("solves"),

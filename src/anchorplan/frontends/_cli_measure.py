@@ -41,6 +41,22 @@ def _move_into_place(staging: Path, targets: dict[str, Path]) -> None:
         os.replace(staging / name, target)
 
 
+def _calibration_targets(out: Path, figures: bool, ranges: Path) -> dict[str, Path]:
+    """Staged name → destination of every file ``calibrate`` writes; none may be its input."""
+    from anchorplan.frontends._guard import refuse_overwriting_inputs
+
+    stem = out.with_suffix("")
+    targets = {
+        "device.yaml": out,
+        "sample-size.csv": stem.with_name(stem.name + "-sample-size.csv"),
+    }
+    if figures:
+        targets["fit.png"] = stem.with_name(stem.name + ".png")
+        targets["sample-size.png"] = stem.with_name(stem.name + "-sample-size.png")
+    refuse_overwriting_inputs([ranges], files={f"--out ({name})": path for name, path in targets.items()})
+    return targets
+
+
 def _print_calibration(result, study) -> None:
     for condition, fit in result.fits.items():
         level = f"{fit.confidence:.0%}"
@@ -102,6 +118,7 @@ def calibrate(
         raise InputError("--confidence", confidence, "must be between 0 and 1")
     if subsets < 1 or repeats_per_point < 1:
         raise InputError("--subsets / --repeats-per-point", None, "must be ≥ 1")
+    _calibration_targets(out, figures, ranges)
     data = read_range_measurements(ranges)
     edges = _parse_bins(bins)
     device_name = name or out.stem
@@ -125,14 +142,7 @@ def calibrate(
         entry["calibration"]["sample_size"] = [
             line.removeprefix(prefix) for line in conclusions if not result.has_conditions or line.startswith(prefix)
         ]
-    stem = out.with_suffix("")
-    targets = {
-        "device.yaml": out,
-        "sample-size.csv": stem.with_name(stem.name + "-sample-size.csv"),
-    }
-    if figures:
-        targets["fit.png"] = stem.with_name(stem.name + ".png")
-        targets["sample-size.png"] = stem.with_name(stem.name + "-sample-size.png")
+    targets = _calibration_targets(out, figures, ranges)
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out.parent, prefix=".calibrate-") as staging_name:
         staging = Path(staging_name)
@@ -192,10 +202,14 @@ def validate(
     """Compare a measured experiment with the simulator's prediction of it (paper Sec. IV)."""
     from anchorplan.validation import load_experiment, validate as run_validation, write_validation_files
 
+    from anchorplan.frontends._guard import referenced_files, refuse_overwriting_inputs
+
     loaded = load_experiment(experiment)
+    source = Path(experiment)
+    inputs = referenced_files(source) if source.is_file() else []
+    folder = out or Path("anchorplan-results") / loaded.name
     with console.status(f"solving the measured ranges and simulating '{loaded.name}'"):
         result = run_validation(loaded)
-    folder = out or Path("anchorplan-results") / loaded.name
     folder.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{folder.name}-"))
     try:
@@ -204,8 +218,10 @@ def validate(
             from anchorplan.frontends._measure_figures import validation_figures
 
             written += validation_figures(result, staging)
+        targets = {p.name: folder / p.name for p in written}
+        refuse_overwriting_inputs(inputs, files={f"--out ({name})": path for name, path in targets.items()})
         folder.mkdir(parents=True, exist_ok=True)
-        _move_into_place(staging, {p.name: folder / p.name for p in written})
+        _move_into_place(staging, targets)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     _print_verdicts(result)
