@@ -134,3 +134,20 @@ def test_solver_options_reach_the_solver(tiny_data):
     tiny_data["simulation"]["solver_options"] = {"nelder-mead": {"xatol": 1e-3}}
     with pytest.raises(ap.InputError, match="not one of the run's solvers"):
         ap.design(ap.Scenario.model_validate(tiny_data))
+
+
+@pytest.mark.parametrize("damage", ["truncate", "garbage", "other-group"])
+def test_a_corrupt_checkpoint_group_is_recomputed_with_a_warning(tiny_scenario, tmp_path, damage):
+    reference = ap.design(tiny_scenario)
+    ap.design(tiny_scenario, checkpoint_dir=tmp_path)
+    saved = sorted(tmp_path.rglob("group-*.npz"))
+    if damage == "truncate":
+        saved[1].write_bytes(saved[1].read_bytes()[:100])
+    elif damage == "garbage":
+        saved[1].write_bytes(b"\x00not a zip file")
+    else:  # a valid file with another group's contents (a different fusion key set)
+        np.savez(saved[1], beyond=np.array(0.0), key_0=np.array(["x", "y"]), positions_0=np.zeros((2, 3)),
+                 counts_0=np.array([1, 0]))
+    resumed = ap.design(tiny_scenario, checkpoint_dir=tmp_path)
+    pd.testing.assert_frame_equal(resumed.combinations, reference.combinations)
+    assert any(w.startswith(f"checkpoint file {saved[1].name}") for w in resumed.warnings)

@@ -8,6 +8,7 @@ from typing import Optional
 
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.markup import escape
 from rich.table import Column, Table
 
 from anchorplan.frontends._app import app, console, error_console, reports_input_errors
@@ -31,6 +32,9 @@ def _print_warning_counts(result) -> None:
         ("ranges beyond the device's σ table", table["ranges_beyond_sigma_table"] > 0),
         ("solves not converged", table["n_nonconverged"] > 0),
     ]
+    for note in result.warnings:
+        if note.startswith("checkpoint file"):
+            console.print(f"[yellow]warning[/]: {escape(note)}")
     for label, flagged in kinds:
         if flagged.any():
             console.print(f"[yellow]warning[/]: {label}: {int(flagged.sum())} of {len(table)} combinations")

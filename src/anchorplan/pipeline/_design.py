@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
@@ -20,6 +20,7 @@ import pandas as pd
 from anchorplan._plugins import resolve_step
 from anchorplan.geometry import outside_hull, planarity
 from anchorplan.models._scenario import Scenario
+from anchorplan.pipeline._checkpoint import Checkpoint
 from anchorplan.pipeline._combinations import Combination, RangingGroup, enumerate_combinations
 from anchorplan.pipeline._evaluate import Evaluator, GroupOutcome, evaluate_group
 from anchorplan.pipeline._fusion import FUSIONS
@@ -142,10 +143,11 @@ class DesignChain:
             if progress is not None:
                 progress(done, total)
 
-        store = _Checkpoint(checkpoint_dir, self.fingerprint(scenario, entropy)) if checkpoint_dir else None
+        store = Checkpoint(checkpoint_dir, self.fingerprint(scenario, entropy)) if checkpoint_dir else None
         outcomes: list[GroupOutcome] = []
         for group in groups:
-            cached = store.load(group.index) if store else None
+            keys_of_group = [(f, s) for f in sim.fusion for s in sim.solvers]
+            cached = store.load(group.index, keys_of_group, len(tags)) if store else None
             if cached is not None:
                 outcomes.append(cached)
                 advance(per_group_solves[group.index])
@@ -164,7 +166,10 @@ class DesignChain:
             if store:
                 store.save(group.index, outcome)
             outcomes.append(outcome)
-        return _assemble(scenario, int(entropy), tags, layouts, groups, combinations, outcomes)
+        result = _assemble(scenario, int(entropy), tags, layouts, groups, combinations, outcomes)
+        if store and store.recovered:
+            result = replace(result, warnings=tuple(store.recovered) + result.warnings)
+        return result
 
 
 def _check_solver_options(solver_steps: dict[str, Callable[..., Any]], options: dict[str, dict[str, Any]]) -> None:
@@ -189,40 +194,6 @@ def _solve_with(solver: Callable[..., Any], name: str, start: str, bounds: np.nd
 
     solve.__name__ = f"solve_{name}"
     return solve
-
-
-class _Checkpoint:
-    """Finished ranging groups saved as ``.npz`` files under one run fingerprint."""
-
-    def __init__(self, folder: str | Path, fingerprint: str) -> None:
-        self.folder = Path(folder) / fingerprint
-        self.folder.mkdir(parents=True, exist_ok=True)
-
-    def _path(self, index: int) -> Path:
-        return self.folder / f"group-{index:06d}.npz"
-
-    def save(self, index: int, outcome: GroupOutcome) -> None:
-        arrays: dict[str, np.ndarray] = {"beyond": np.array(outcome.beyond_sigma_fraction)}
-        for i, key in enumerate(outcome.positions):
-            arrays[f"key_{i}"] = np.array(key)
-            arrays[f"positions_{i}"] = outcome.positions[key]
-            arrays[f"counts_{i}"] = np.array([outcome.n_solves[key], outcome.n_nonconverged[key]])
-        temporary = self._path(index).with_suffix(".tmp.npz")
-        np.savez(temporary, **arrays)
-        temporary.replace(self._path(index))  # atomic: a half-written group is never loaded
-
-    def load(self, index: int) -> GroupOutcome | None:
-        path = self._path(index)
-        if not path.exists():
-            return None
-        with np.load(path) as data:
-            n = sum(1 for name in data.files if name.startswith("key_"))
-            positions, solves, failed = {}, {}, {}
-            for i in range(n):
-                key = tuple(str(v) for v in data[f"key_{i}"])
-                positions[key] = data[f"positions_{i}"]
-                solves[key], failed[key] = (int(v) for v in data[f"counts_{i}"])
-            return GroupOutcome(positions, solves, failed, float(data["beyond"]))
 
 
 def _assemble(
