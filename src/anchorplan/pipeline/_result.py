@@ -10,12 +10,10 @@ import numpy as np
 import pandas as pd
 
 from anchorplan.models._scenario import Scenario
+from anchorplan.pipeline._score import threshold_label
 from anchorplan.pipeline._select import Selection
 
-
-def threshold_label(threshold: float) -> str:
-    """Column suffix for a threshold [m]: 0.6 → '0.6'."""
-    return f"{threshold:g}"
+__all__ = ["DesignResult", "Recommendation", "threshold_label"]
 
 
 @dataclass(frozen=True)

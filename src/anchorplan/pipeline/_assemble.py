@@ -1,0 +1,70 @@
+"""From outcomes to the result: one scored row per combination, then eq. (3)–(4)."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+
+from anchorplan.pipeline._evaluate import GroupOutcome
+from anchorplan.pipeline._plan import DesignPlan
+from anchorplan.pipeline._result import DesignResult
+from anchorplan.pipeline._score import combination_row, layout_geometry, threshold_label
+from anchorplan.pipeline._select import select_combination
+
+OBJECTIVE_NAMES = {"anchors": "number of anchors", "energy": "energy [J]", "time": "time [s]"}
+OBJECTIVE_COLUMNS = {"anchors": "n_anchors", "energy": "energy", "time": "time"}
+
+
+def assemble_result(plan: DesignPlan, outcomes: Sequence[GroupOutcome]) -> DesignResult:
+    """Score every combination of ``plan`` from its group's outcome and select (eq. 3–4).
+
+    Parameters
+    ----------
+    plan : DesignPlan
+    outcomes : sequence of GroupOutcome
+        One per ranging group, in group order.
+    """
+    scenario, tags = plan.scenario, plan.tag_positions
+    geometry = {key: layout_geometry(anchors, tags) for key, anchors in plan.layouts.items()}
+    rows, error_blocks, warnings = [], [], []
+    for combo in plan.combinations:
+        group = combo.group
+        layout = (group.arrangement, group.n_anchors)
+        parameters = {
+            "combination": combo.index, "arrangement": group.arrangement, "n_anchors": group.n_anchors,
+            "device": group.device.name, "repeats": group.n_repeats, "fusion": combo.fusion, "solver": combo.solver,
+        }
+        row, errors, notes = combination_row(scenario, parameters, tags, plan.layouts[layout], group.device,
+                                             outcomes[group.index], (combo.fusion, combo.solver), geometry[layout])
+        rows.append(row)
+        warnings.extend(f"{group.arrangement}, N={group.n_anchors}, {group.device.name}, {group.n_repeats} repeats, "
+                        f"{combo.fusion}, {combo.solver}: {note}" for note in notes)
+        estimated = outcomes[group.index].positions[(combo.fusion, combo.solver)]
+        error_blocks.append(pd.DataFrame({
+            "combination": combo.index,
+            "tag": np.arange(len(tags)),
+            "x": tags[:, 0], "y": tags[:, 1], "z": tags[:, 2],
+            "x_estimated": estimated[:, 0], "y_estimated": estimated[:, 1], "z_estimated": estimated[:, 2],
+            "error": errors,
+        }))
+    table = pd.DataFrame(rows)
+    target, objective = scenario.target, scenario.energy.objective
+    selections = tuple(
+        select_combination(
+            table[f"F_{threshold_label(t)}"].to_numpy(), table[OBJECTIVE_COLUMNS[objective]].to_numpy(float),
+            table["n_anchors"].to_numpy(), target.coverage, t, OBJECTIVE_NAMES[objective],
+        )
+        for t in target.error_thresholds
+    )
+    return DesignResult(
+        scenario=scenario,
+        seed=plan.seed,
+        tag_positions=tags,
+        layouts=plan.layouts,
+        combinations=table,
+        errors=pd.concat(error_blocks, ignore_index=True),
+        selections=selections,
+        warnings=tuple(warnings),
+    )

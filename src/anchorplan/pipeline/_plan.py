@@ -1,0 +1,113 @@
+"""Planning a design run: the resolved steps, layouts, groups and tasks, as plain data.
+
+:func:`plan_design` does everything that comes before simulating — resolve the steps, build
+the tag points and the layouts of every arrangement and N, enumerate the groups and
+combinations (Fig. 2), give each group its random-stream key — and returns a
+:class:`DesignPlan` whose :attr:`~DesignPlan.tasks` an executor runs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from anchorplan._plugins import resolve_step
+from anchorplan.models._scenario import Scenario
+from anchorplan.pipeline._combinations import Combination, RangingGroup, enumerate_combinations
+from anchorplan.pipeline._evaluate import Evaluator
+from anchorplan.pipeline._layouts import anchor_layouts, tag_positions
+from anchorplan.pipeline._tasks import GroupTask, SolveStep, planned_solves
+
+
+@dataclass(frozen=True)
+class DesignPlan:
+    """Everything a design run will do, before any of it is done.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    seed : int
+        Entropy of the run's SeedSequence.
+    tag_positions : (n_tags, 3) array [m]
+    layouts : dict
+        (arrangement label, N) → anchor positions (N, 3) [m].
+    groups : list of RangingGroup
+    combinations : list of Combination
+    tasks : list of GroupTask
+        One per group, in group order.
+    """
+
+    scenario: Scenario
+    seed: int
+    tag_positions: np.ndarray
+    layouts: dict[tuple[str, int], np.ndarray]
+    groups: list[RangingGroup]
+    combinations: list[Combination]
+    tasks: list[GroupTask]
+
+    @property
+    def total_solves(self) -> int:
+        """Position solves of the whole run."""
+        return int(sum(task.n_solves for task in self.tasks))
+
+
+def group_key(seed: int, group_index: int) -> np.uint64:
+    """Random-stream key of ranging group ``group_index`` of a run seeded with ``seed``.
+
+    The same as ``SeedSequence(seed).spawn(n)[group_index]`` for any n > group_index (see
+    :func:`anchorplan.ranging.combination_keys`), so a key does not depend on how many groups
+    the run has after it.
+    """
+    child = np.random.SeedSequence(seed, spawn_key=(group_index,))
+    return np.uint64(child.generate_state(1, np.uint64)[0])
+
+
+def plan_design(
+    scenario: Scenario,
+    seed: int,
+    strategies: Mapping[str, Callable[..., np.ndarray]],
+    solver_steps: Mapping[str, Callable[..., Any]],
+    fusion_steps: Mapping[str, Callable[..., Any]],
+    perturb: Callable[..., np.ndarray],
+    chunk_size: int,
+) -> DesignPlan:
+    """Plan a design run (resolved steps in, plain tasks out).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    seed : int
+        Entropy of the run.
+    strategies : mapping
+        Arrangement strategies by name.
+    solver_steps, fusion_steps : mapping
+        The scenario's solvers and fusion rules, resolved to callables.
+    perturb : callable
+        Perturbation step.
+    chunk_size : int
+        Most simulated ranges held at once.
+    """
+    sim = scenario.simulation
+    tags = tag_positions(scenario)
+    layouts = anchor_layouts(scenario, strategies)
+    groups, combinations = enumerate_combinations(scenario)
+    bounds = scenario.domain.bounds if sim.bounded else None
+    evaluators = tuple(
+        Evaluator(fusion, solver, fusion_steps[fusion],
+                  SolveStep(solver_steps[solver], solver, sim.start, bounds, dict(sim.solver_options.get(solver, {}))))
+        for fusion in sim.fusion
+        for solver in sim.solvers
+    )
+    tasks = [
+        GroupTask(
+            index=group.index, group=group.index,
+            anchor_positions=layouts[(group.arrangement, group.n_anchors)], tag_positions=tags,
+            device=group.device, n_repeats=group.n_repeats, key=group_key(seed, group.index),
+            evaluators=evaluators, perturb=perturb, bias_mode=sim.bias_mode, chunk_size=chunk_size,
+            n_solves=planned_solves(len(tags), group.n_repeats, sim.fusion, len(sim.solvers)),
+        )
+        for group in groups
+    ]
+    return DesignPlan(scenario, int(seed), tags, layouts, groups, combinations, tasks)
