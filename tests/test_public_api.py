@@ -9,7 +9,7 @@ EXPECTED = {
     "ideal_ranges", "load_device_file", "load_scenario", "locate", "localization_errors",
     "normalized_error", "perturb_ranges", "select_combination", "write_results",
     "CalibrationResult", "Experiment", "ValidationResult", "calibrate_device", "load_experiment",
-    "sample_size_study", "validate",
+    "sample_size_study", "validate", "LayoutScore", "SerialExecutor", "score_layout",
 }
 
 

@@ -18,9 +18,12 @@ from anchorplan.pipeline import (
     FUSIONS,
     DesignChain,
     DesignResult,
+    LayoutScore,
     Recommendation,
     Selection,
+    SerialExecutor,
     design,
+    score_layout,
     select_combination,
 )
 from anchorplan.positioning import SOLVERS, LocateResult, locate
@@ -71,8 +74,10 @@ __all__ = [
     "FUSIONS",
     "InputError",
     "LocateResult",
+    "LayoutScore",
     "Recommendation",
     "SOLVERS",
+    "SerialExecutor",
     "Scenario",
     "Selection",
     "UnknownNameError",
@@ -89,6 +94,7 @@ __all__ = [
     "localization_errors",
     "normalized_error",
     "perturb_ranges",
+    "score_layout",
     "select_combination",
     "write_results",
 ]

@@ -151,3 +151,49 @@ def test_a_corrupt_checkpoint_group_is_recomputed_with_a_warning(tiny_scenario, 
     resumed = ap.design(tiny_scenario, checkpoint_dir=tmp_path)
     pd.testing.assert_frame_equal(resumed.combinations, reference.combinations)
     assert any(w.startswith(f"checkpoint file {saved[1].name}") for w in resumed.warnings)
+
+
+@pytest.mark.parametrize("solver", ["levenberg-marquardt", "gauss-newton", "nelder-mead"])
+def test_score_layout_equals_the_design_row_of_that_group(tiny_data, solver):
+    from anchorplan.pipeline import score_layout
+
+    tiny_data["simulation"]["solvers"] = [solver]
+    scenario = ap.Scenario.model_validate(tiny_data)
+    result = ap.design(scenario)
+    groups, _ = enumerate_combinations(scenario)
+    for group in groups:
+        row = result.combinations.iloc[group.index]
+        score = score_layout(scenario, result.layouts[(group.arrangement, group.n_anchors)],
+                             device=group.device.name, n_repeats=group.n_repeats, stream=group.index)
+        assert score.mean_error == row["mean_error"] and score.p95_error == row["p95_error"]
+        assert score.at(0.3) == (row["F_0.3"], row["F_low_0.3"], row["F_up_0.3"])
+        block = result.errors[result.errors["combination"] == row["combination"]]
+        np.testing.assert_array_equal(score.errors, block["error"].to_numpy())
+
+
+def test_executor_is_a_replaceable_step(tiny_scenario):
+    from anchorplan.pipeline import SerialExecutor
+
+    seen = []
+
+    class Recording(SerialExecutor):
+        def run(self, tasks, on_progress=None, on_done=None):
+            seen.extend(t.index for t in tasks)
+            return list(reversed(super().run(list(reversed(tasks)), on_progress, on_done)))
+
+    reference = ap.design(tiny_scenario)
+    reordered = ap.design(tiny_scenario, executor=Recording())
+    pd.testing.assert_frame_equal(reordered.combinations, reference.combinations)
+    assert seen == list(range(4))
+
+
+def test_planned_tasks_pickle(tiny_scenario):
+    import pickle
+
+    plan = ap.DesignChain().plan(tiny_scenario)
+    again = pickle.loads(pickle.dumps(plan.tasks))
+    from anchorplan.pipeline._tasks import run_task
+
+    first = run_task(again[0]).positions
+    np.testing.assert_array_equal(first[("mean-position", "levenberg-marquardt")],
+                                  run_task(plan.tasks[0]).positions[("mean-position", "levenberg-marquardt")])

@@ -2,7 +2,11 @@
 
 from anchorplan.pipeline._combinations import Combination, RangingGroup, enumerate_combinations
 from anchorplan.pipeline._design import PERTURBATIONS, DesignChain, design
-from anchorplan.pipeline._evaluate import evaluate_group
+from anchorplan.pipeline._evaluate import GroupOutcome, evaluate_group
+from anchorplan.pipeline._execute import CheckpointedExecutor, Executor, SerialExecutor
+from anchorplan.pipeline._plan import DesignPlan, group_key, plan_design
+from anchorplan.pipeline._score_layout import LayoutScore, score_layout
+from anchorplan.pipeline._tasks import GroupTask, run_task
 from anchorplan.pipeline._fusion import FUSIONS, Fused, mean_position, mean_range
 from anchorplan.pipeline._layouts import anchor_layouts, tag_positions
 from anchorplan.pipeline._result import DesignResult, Recommendation
@@ -19,15 +23,22 @@ from anchorplan.pipeline._strategies import (
 __all__ = [
     "ARRANGEMENT_STRATEGIES",
     "Candidates",
+    "CheckpointedExecutor",
     "Combination",
     "DesignChain",
+    "DesignPlan",
     "DesignResult",
+    "Executor",
     "FUSIONS",
     "Fused",
+    "GroupOutcome",
+    "GroupTask",
+    "LayoutScore",
     "PERTURBATIONS",
     "RangingGroup",
     "Recommendation",
     "Selection",
+    "SerialExecutor",
     "anchor_layouts",
     "build_candidates",
     "design",
@@ -36,8 +47,12 @@ __all__ = [
     "even_fill",
     "explicit",
     "farthest_point_order",
+    "group_key",
     "mean_position",
     "mean_range",
+    "plan_design",
+    "run_task",
+    "score_layout",
     "select_combination",
     "tag_positions",
 ]

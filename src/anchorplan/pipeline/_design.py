@@ -24,7 +24,7 @@ from anchorplan.pipeline._assemble import assemble_result
 from anchorplan.pipeline._checkpoint import Checkpoint
 from anchorplan.pipeline._execute import CheckpointedExecutor, Executor, SerialExecutor
 from anchorplan.pipeline._fusion import FUSIONS
-from anchorplan.pipeline._plan import DesignPlan, plan_design
+from anchorplan.pipeline._plan import DesignPlan, ResolvedSteps, plan_design
 from anchorplan.pipeline._result import DesignResult
 from anchorplan.pipeline._score import COPLANAR_TOLERANCE
 from anchorplan.pipeline._strategies import ARRANGEMENT_STRATEGIES
@@ -88,23 +88,27 @@ class DesignChain:
         }
         return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
 
+    def resolve_steps(self, scenario: Scenario) -> ResolvedSteps:
+        """The scenario's steps resolved to callables; unknown names and options refused."""
+        strategies, solvers, fusions = self._registries()
+        sim = scenario.simulation
+        perturb = resolve_step(self.perturbation, PERTURBATIONS, "perturbation")
+        solver_steps = {name: resolve_step(name, solvers, "simulation.solvers") for name in sim.solvers}
+        _check_solver_options(solver_steps, sim.solver_options)
+        fusion_steps = {name: resolve_step(name, fusions, "simulation.fusion") for name in sim.fusion}
+        return ResolvedSteps(strategies, solver_steps, fusion_steps, perturb)
+
     def plan(self, scenario: Scenario, seed: int | None = None) -> DesignPlan:
         """Resolve the steps and plan the run: layouts, groups, combinations and tasks.
 
         Everything that can refuse an input does so here, before anything is simulated.
         ``seed`` overrides ``scenario.seed``; with neither, fresh entropy (kept in the plan).
         """
-        strategies, solvers, fusions = self._registries()
         entropy = seed if seed is not None else scenario.seed
         if entropy is None:
             entropy = int(np.random.SeedSequence().entropy)  # type: ignore[arg-type]
-        sim = scenario.simulation
-        perturb = resolve_step(self.perturbation, PERTURBATIONS, "perturbation")
-        solver_steps = {name: resolve_step(name, solvers, "simulation.solvers") for name in sim.solvers}
-        _check_solver_options(solver_steps, sim.solver_options)
-        fusion_steps = {name: resolve_step(name, fusions, "simulation.fusion") for name in sim.fusion}
-        return plan_design(scenario, int(entropy), strategies, solver_steps, fusion_steps, perturb,
-                           self.chunk_size or sim.chunk_size)
+        steps = self.resolve_steps(scenario)
+        return plan_design(scenario, int(entropy), steps, self.chunk_size or scenario.simulation.chunk_size)
 
     def run(
         self,

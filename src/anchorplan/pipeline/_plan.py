@@ -22,6 +22,17 @@ from anchorplan.pipeline._tasks import GroupTask, SolveStep, planned_solves
 
 
 @dataclass(frozen=True)
+class ResolvedSteps:
+    """A run's steps resolved to callables: strategies, the scenario's solvers and fusion
+    rules by name, and the perturbation."""
+
+    strategies: Mapping[str, Callable[..., np.ndarray]]
+    solvers: Mapping[str, Callable[..., Any]]
+    fusions: Mapping[str, Callable[..., Any]]
+    perturb: Callable[..., np.ndarray]
+
+
+@dataclass(frozen=True)
 class DesignPlan:
     """Everything a design run will do, before any of it is done.
 
@@ -64,15 +75,19 @@ def group_key(seed: int, group_index: int) -> np.uint64:
     return np.uint64(child.generate_state(1, np.uint64)[0])
 
 
-def plan_design(
-    scenario: Scenario,
-    seed: int,
-    strategies: Mapping[str, Callable[..., np.ndarray]],
-    solver_steps: Mapping[str, Callable[..., Any]],
-    fusion_steps: Mapping[str, Callable[..., Any]],
-    perturb: Callable[..., np.ndarray],
-    chunk_size: int,
-) -> DesignPlan:
+def evaluators_for(scenario: Scenario, fusions, solvers, solver_steps, fusion_steps) -> tuple[Evaluator, ...]:
+    """The (fusion, solver) pairs of a task, fusion outer, solver inner (the table's order)."""
+    sim = scenario.simulation
+    bounds = scenario.domain.bounds if sim.bounded else None
+    return tuple(
+        Evaluator(fusion, solver, fusion_steps[fusion],
+                  SolveStep(solver_steps[solver], solver, sim.start, bounds, dict(sim.solver_options.get(solver, {}))))
+        for fusion in fusions
+        for solver in solvers
+    )
+
+
+def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size: int) -> DesignPlan:
     """Plan a design run (resolved steps in, plain tasks out).
 
     Parameters
@@ -80,32 +95,21 @@ def plan_design(
     scenario : Scenario
     seed : int
         Entropy of the run.
-    strategies : mapping
-        Arrangement strategies by name.
-    solver_steps, fusion_steps : mapping
-        The scenario's solvers and fusion rules, resolved to callables.
-    perturb : callable
-        Perturbation step.
+    steps : ResolvedSteps
     chunk_size : int
         Most simulated ranges held at once.
     """
     sim = scenario.simulation
     tags = tag_positions(scenario)
-    layouts = anchor_layouts(scenario, strategies)
+    layouts = anchor_layouts(scenario, steps.strategies)
     groups, combinations = enumerate_combinations(scenario)
-    bounds = scenario.domain.bounds if sim.bounded else None
-    evaluators = tuple(
-        Evaluator(fusion, solver, fusion_steps[fusion],
-                  SolveStep(solver_steps[solver], solver, sim.start, bounds, dict(sim.solver_options.get(solver, {}))))
-        for fusion in sim.fusion
-        for solver in sim.solvers
-    )
+    evaluators = evaluators_for(scenario, sim.fusion, sim.solvers, steps.solvers, steps.fusions)
     tasks = [
         GroupTask(
             index=group.index, group=group.index,
             anchor_positions=layouts[(group.arrangement, group.n_anchors)], tag_positions=tags,
             device=group.device, n_repeats=group.n_repeats, key=group_key(seed, group.index),
-            evaluators=evaluators, perturb=perturb, bias_mode=sim.bias_mode, chunk_size=chunk_size,
+            evaluators=evaluators, perturb=steps.perturb, bias_mode=sim.bias_mode, chunk_size=chunk_size,
             n_solves=planned_solves(len(tags), group.n_repeats, sim.fusion, len(sim.solvers)),
         )
         for group in groups
