@@ -113,14 +113,32 @@ def _perimeter_coordinate(points: np.ndarray, low: np.ndarray, high: np.ndarray,
     return s
 
 
-def plot_layouts(result: DesignResult, arrangement: str) -> Figure:
+def arrangement_layouts(result: DesignResult) -> list[tuple[str, dict[int, np.ndarray]]]:
+    """(title, {N: anchors (N, 3) [m]}) for every layout figure: one per fixed arrangement,
+    one per (device, repeats) of a searched arrangement."""
+    figures: list[tuple[str, dict[int, np.ndarray]]] = []
+    for arrangement in dict.fromkeys(name for name, _ in result.layouts):
+        figures.append((arrangement, {n: a for (name, n), a in result.layouts.items() if name == arrangement}))
+    searched: dict[tuple[str, str, int], dict[int, np.ndarray]] = {}
+    for (name, n, device, repeats), anchors in result.searched_layouts.items():
+        searched.setdefault((name, device, repeats), {})[n] = anchors
+    several_repeats = len(result.scenario.simulation.repeats) > 1
+    for (name, device, repeats), layouts in searched.items():
+        figures.append((f"{name}_{device}" + (f"_{repeats}-repeats" if several_repeats else ""), layouts))
+    return figures
+
+
+def plot_layouts(result: DesignResult, arrangement: str, layouts: dict[int, np.ndarray] | None = None) -> Figure:
     """The anchors of one arrangement for every N (like paper Figs. 11–12), in 2-D.
 
     Left: the four walls unrolled side by side (distance along the walls against height), one
     strip per N, anchors numbered in the order the strategy lists them. Right: top view of
     the largest N with the tag points. Anchors off the walls appear in the top view only.
+    ``layouts`` ({N: anchors}) defaults to the fixed arrangement's layouts in ``result``.
     """
-    counts = sorted(n for (name, n) in result.layouts if name == arrangement)
+    if layouts is None:
+        layouts = {n: a for (name, n), a in result.layouts.items() if name == arrangement}
+    counts = sorted(layouts)
     low, high = result.scenario.domain.minimum, result.scenario.domain.maximum
     height = high[2] - low[2]
     length_x, length_y = high[0] - low[0], high[1] - low[1]
@@ -133,7 +151,7 @@ def plot_layouts(result: DesignResult, arrangement: str) -> Figure:
     for row, n in enumerate(counts):
         base = (len(counts) - 1 - row) * (height + gap)
         walls.add_patch(plt.Rectangle((0, base), perimeter, height, facecolor="0.95", edgecolor="0.6", linewidth=0.6))
-        anchors = result.layouts[(arrangement, n)]
+        anchors = layouts[n]
         s = _perimeter_coordinate(anchors, low, high)
         on_wall = np.isfinite(s)
         walls.scatter(s[on_wall], base + anchors[on_wall, 2] - low[2], s=22, color="tab:red", zorder=3)
@@ -153,7 +171,7 @@ def plot_layouts(result: DesignResult, arrangement: str) -> Figure:
     walls.set_ylim(-0.1 * height, top_of_strips + 0.5 * height)
     walls.set_yticks([])
     walls.set_xlabel("distance along the walls [m] (unrolled; height within each strip 0 … %g m)" % height)
-    largest = result.layouts[(arrangement, counts[-1])]
+    largest = layouts[counts[-1]]
     top.add_patch(plt.Rectangle((low[0], low[1]), length_x, length_y, fill=False, edgecolor="0.4"))
     top.scatter(result.tag_positions[:, 0], result.tag_positions[:, 1], s=3, color="tab:blue", alpha=0.3, label="tag points")
     top.scatter(largest[:, 0], largest[:, 1], s=22, color="tab:red", label="anchors", zorder=3)
@@ -182,6 +200,47 @@ def save_design_figures(result: DesignResult, folder: str | Path) -> list[Path]:
     save(plot_ecdf_curves(result), "ecdf_curves.png")
     for threshold in result.scenario.target.error_thresholds:
         save(plot_coverage_vs_anchors(result, threshold), f"coverage_vs_anchors_{threshold_label(threshold)}m.png")
-    for arrangement in dict.fromkeys(name for name, _ in result.layouts):
-        save(plot_layouts(result, arrangement), f"layout_{arrangement}.png")
+    from anchorplan.frontends.comparisons import slug
+
+    for title, layouts in arrangement_layouts(result):
+        save(plot_layouts(result, title, layouts), f"layout_{slug(title)}.png")
+    if result.placement_search is not None:
+        save(plot_screen_against_simulation(result), "placement_screen.png")
     return written
+
+
+def plot_screen_against_simulation(result: DesignResult) -> Figure:
+    """Screened (predicted) against simulated F(ε_th) of every confirmed finalist, per N.
+
+    One panel per device (and repeats); each N a column of finalists, the kept one ringed.
+    Points on the diagonal of the right panel mean the analytic screen predicted the
+    Monte-Carlo F exactly.
+    """
+    table = result.placement_search
+    threshold = result.scenario.target.error_thresholds[0]
+    label = threshold_label(threshold)
+    groups = list(table.groupby(["device", "repeats"], sort=False))
+    fig, axes = plt.subplots(1, len(groups) + 1, figsize=(4.2 * (len(groups) + 1), 3.6), squeeze=False)
+    for ax, ((device, repeats), part) in zip(axes[0], groups):
+        for column, marker, name in ((f"predicted_F_{label}", "o", "screen"), (f"F_{label}", "s", "Monte-Carlo")):
+            ax.scatter(part["n_anchors"] + (0.12 if marker == "s" else -0.12), 100 * part[column], s=14,
+                       marker=marker, alpha=0.7, label=name)
+        kept = part[part["kept"]]
+        ax.scatter(kept["n_anchors"] + 0.12, 100 * kept[f"F_{label}"], s=60, facecolors="none", edgecolors="k",
+                   label="kept")
+        ax.axhline(100 * result.scenario.target.coverage, color="0.5", linestyle="--", linewidth=0.8)
+        ax.set_xlabel("number of anchors N")
+        ax.set_ylabel(f"F({threshold:g} m) [%]")
+        ax.set_title(f"{device}, {repeats} repeats", fontsize=9)
+        ax.legend(fontsize=7)
+    ax = axes[0][-1]
+    ax.scatter(100 * table[f"predicted_F_{label}"], 100 * table[f"F_{label}"], s=10, alpha=0.6)
+    ax.plot([0, 100], [0, 100], color="0.5", linewidth=0.8)
+    agreement = result.screen_agreement()
+    rho = agreement.get("spearman_mean_error", float("nan"))
+    ax.set_xlabel(f"screened F({threshold:g} m) [%]")
+    ax.set_ylabel(f"simulated F({threshold:g} m) [%]")
+    ax.set_title(f"all finalists; Spearman ρ of mean error {rho:.2f}", fontsize=9)
+    fig.suptitle(f"{result.scenario.name}: placement search, screen against Monte-Carlo")
+    fig.tight_layout()
+    return fig

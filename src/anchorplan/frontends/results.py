@@ -24,10 +24,20 @@ def _json_default(value):
 
 
 def layouts_table(result: DesignResult) -> pd.DataFrame:
-    """Every anchor of every (arrangement, N), one row each [m]."""
+    """Every anchor of every (arrangement, N), one row each [m].
+
+    Searched arrangements, whose placement depends on the device and repeats, add rows with
+    ``device`` and ``repeats`` columns (empty for the fixed arrangements).
+    """
     rows = [
         {"arrangement": name, "n_anchors": n, "anchor": f"A{k + 1}", "x": p[0], "y": p[1], "z": p[2]}
         for (name, n), anchors in result.layouts.items()
+        for k, p in enumerate(anchors)
+    ]
+    rows += [
+        {"arrangement": name, "n_anchors": n, "anchor": f"A{k + 1}", "x": p[0], "y": p[1], "z": p[2],
+         "device": device, "repeats": repeats}
+        for (name, n, device, repeats), anchors in result.searched_layouts.items()
         for k, p in enumerate(anchors)
     ]
     return pd.DataFrame(rows)
@@ -94,7 +104,9 @@ def write_results(result: DesignResult, folder: str | Path, figures: bool = True
     Contents: ``scenario.yaml`` (as resolved, every default filled in, with the seed),
     ``summary.json`` (the recommendation per threshold and why), ``combinations.csv`` (one row
     per combination), ``errors.parquet`` (one row per combination × tag point), ``layouts.csv``
-    (every anchor of every arrangement and N) and the PNG figures.
+    (every anchor of every arrangement and N), ``placement_search.csv`` (with a searched
+    arrangement: every Monte-Carlo-confirmed finalist, screened against simulated) and the PNG
+    figures.
 
     Parameters
     ----------
@@ -110,6 +122,8 @@ def write_results(result: DesignResult, folder: str | Path, figures: bool = True
         result.combinations.to_csv(staging / "combinations.csv", index=False)
         result.errors.to_parquet(staging / "errors.parquet", index=False)
         layouts_table(result).to_csv(staging / "layouts.csv", index=False)
+        if result.placement_search is not None:
+            result.placement_search.to_csv(staging / "placement_search.csv", index=False)
         from anchorplan.frontends.comparisons import write_comparisons
         from anchorplan.frontends.figures import save_design_figures
 

@@ -7,6 +7,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
+from anchorplan.pipeline._confirm import confirm_finalists
 from anchorplan.pipeline._evaluate import GroupOutcome
 from anchorplan.pipeline._plan import DesignPlan
 from anchorplan.pipeline._result import DesignResult
@@ -17,26 +18,31 @@ OBJECTIVE_NAMES = {"anchors": "number of anchors", "energy": "energy [J]", "time
 OBJECTIVE_COLUMNS = {"anchors": "n_anchors", "energy": "energy", "time": "time"}
 
 
-def assemble_result(plan: DesignPlan, outcomes: Sequence[GroupOutcome]) -> DesignResult:
-    """Score every combination of ``plan`` from its group's outcome and select (eq. 3–4).
+def assemble_result(plan: DesignPlan, task_outcomes: Sequence[GroupOutcome]) -> DesignResult:
+    """Keep one finalist per searched group, score every combination from its group's outcome
+    and select (eq. 3–4).
 
     Parameters
     ----------
     plan : DesignPlan
-    outcomes : sequence of GroupOutcome
-        One per ranging group, in group order.
+    task_outcomes : sequence of GroupOutcome
+        One per task of the plan, in task order.
     """
     scenario, tags = plan.scenario, plan.tag_positions
-    geometry = {key: layout_geometry(anchors, tags) for key, anchors in plan.layouts.items()}
+    outcomes, searched_layouts, finalists = confirm_finalists(plan, task_outcomes)
+    all_layouts: dict[tuple, np.ndarray] = {**plan.layouts, **searched_layouts}
+    geometry = {key: layout_geometry(anchors, tags) for key, anchors in all_layouts.items()}
     rows, error_blocks, warnings = [], [], []
     for combo in plan.combinations:
         group = combo.group
         layout = (group.arrangement, group.n_anchors)
+        if layout not in plan.layouts:
+            layout = (group.arrangement, group.n_anchors, group.device.name, group.n_repeats)
         parameters = {
             "combination": combo.index, "arrangement": group.arrangement, "n_anchors": group.n_anchors,
             "device": group.device.name, "repeats": group.n_repeats, "fusion": combo.fusion, "solver": combo.solver,
         }
-        row, errors, notes = combination_row(scenario, parameters, tags, plan.layouts[layout], group.device,
+        row, errors, notes = combination_row(scenario, parameters, tags, all_layouts[layout], group.device,
                                              outcomes[group.index], (combo.fusion, combo.solver), geometry[layout])
         rows.append(row)
         warnings.extend(f"{group.arrangement}, N={group.n_anchors}, {group.device.name}, {group.n_repeats} repeats, "
@@ -67,4 +73,6 @@ def assemble_result(plan: DesignPlan, outcomes: Sequence[GroupOutcome]) -> Desig
         errors=pd.concat(error_blocks, ignore_index=True),
         selections=selections,
         warnings=tuple(warnings),
+        searched_layouts=searched_layouts,
+        placement_search=finalists,
     )

@@ -36,7 +36,9 @@ def anchor_layouts(
     """Anchor positions for every (arrangement label, N), checked before anything runs.
 
     Every layout must have N distinct points inside the domain; a strategy that fails says
-    which arrangement and N.
+    which arrangement and N. Searched arrangements (a strategy with ``searches = True``, such
+    as ``optimized``) depend on the device and repeats too: they are planned per ranging group
+    and are not in this mapping.
     """
     registry = dict(ARRANGEMENT_STRATEGIES if strategies is None else strategies)
     candidates: Candidates = build_candidates(scenario.anchor_places, scenario.domain)
@@ -44,6 +46,8 @@ def anchor_layouts(
     for index, arrangement in enumerate(scenario.arrangements):
         field = f"arrangements[{index}]"
         strategy = resolve_step(arrangement.strategy, registry, f"{field}.strategy")
+        if getattr(strategy, "searches", False):  # planned per ranging group (pipeline/_plan.py)
+            continue
         for n in scenario.anchors.values:
             try:
                 positions = np.asarray(strategy(n, candidates, scenario.domain, **arrangement.options), float)

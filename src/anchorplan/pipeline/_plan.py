@@ -8,16 +8,19 @@ combinations (Fig. 2), give each group its random-stream key — and returns a
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from anchorplan._errors import InputError
 from anchorplan._plugins import resolve_step
 from anchorplan.models._scenario import Scenario
 from anchorplan.pipeline._combinations import Combination, RangingGroup, enumerate_combinations
 from anchorplan.pipeline._evaluate import Evaluator
 from anchorplan.pipeline._layouts import anchor_layouts, tag_positions
+from anchorplan.pipeline._optimized import SearchContext
+from anchorplan.pipeline._strategies import build_candidates
 from anchorplan.pipeline._tasks import GroupTask, SolveStep, planned_solves
 
 
@@ -30,6 +33,25 @@ class ResolvedSteps:
     solvers: Mapping[str, Callable[..., Any]]
     fusions: Mapping[str, Callable[..., Any]]
     perturb: Callable[..., np.ndarray]
+
+
+@dataclass(frozen=True)
+class SearchedGroup:
+    """The finalists a searched arrangement planned for one ranging group.
+
+    Attributes
+    ----------
+    group : int
+        Ranging-group index.
+    finalists : tuple of ScreenedPlacement
+        Best screened first.
+    tasks : tuple of int
+        The task confirming each finalist (same order).
+    """
+
+    group: int
+    finalists: tuple
+    tasks: tuple[int, ...]
 
 
 @dataclass(frozen=True)
@@ -47,7 +69,9 @@ class DesignPlan:
     groups : list of RangingGroup
     combinations : list of Combination
     tasks : list of GroupTask
-        One per group, in group order.
+        One per group of a fixed arrangement, one per finalist of a searched one, in group order.
+    searches : list of SearchedGroup
+        The groups of searched arrangements and their finalists.
     """
 
     scenario: Scenario
@@ -57,6 +81,7 @@ class DesignPlan:
     groups: list[RangingGroup]
     combinations: list[Combination]
     tasks: list[GroupTask]
+    searches: list[SearchedGroup] = field(default_factory=list)
 
     @property
     def total_solves(self) -> int:
@@ -104,14 +129,60 @@ def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size:
     layouts = anchor_layouts(scenario, steps.strategies)
     groups, combinations = enumerate_combinations(scenario)
     evaluators = evaluators_for(scenario, sim.fusion, sim.solvers, steps.solvers, steps.fusions)
-    tasks = [
-        GroupTask(
-            index=group.index, group=group.index,
-            anchor_positions=layouts[(group.arrangement, group.n_anchors)], tag_positions=tags,
+    searched = searched_arrangements(scenario, steps.strategies)
+    candidates = build_candidates(scenario.anchor_places, scenario.domain) if searched else None
+    tasks: list[GroupTask] = []
+    searches: list[SearchedGroup] = []
+
+    def add_task(group: RangingGroup, anchors: np.ndarray, finalist: int | None = None) -> int:
+        tasks.append(GroupTask(
+            index=len(tasks), group=group.index, anchor_positions=anchors, tag_positions=tags,
             device=group.device, n_repeats=group.n_repeats, key=group_key(seed, group.index),
             evaluators=evaluators, perturb=steps.perturb, bias_mode=sim.bias_mode, chunk_size=chunk_size,
-            n_solves=planned_solves(len(tags), group.n_repeats, sim.fusion, len(sim.solvers)),
-        )
-        for group in groups
-    ]
-    return DesignPlan(scenario, int(seed), tags, layouts, groups, combinations, tasks)
+            n_solves=planned_solves(len(tags), group.n_repeats, sim.fusion, len(sim.solvers)), finalist=finalist,
+        ))
+        return len(tasks) - 1
+
+    for group in groups:
+        if group.arrangement not in searched:
+            add_task(group, layouts[(group.arrangement, group.n_anchors)])
+            continue
+        index, strategy, options = searched[group.arrangement]
+        context = SearchContext(tags, group.device, group.n_repeats, sim.bias_mode,
+                                tuple(scenario.target.error_thresholds), int(group_key(seed, group.index)))
+        field_name = f"arrangements[{index}]"
+        try:
+            finalists = tuple(strategy(group.n_anchors, candidates, scenario.domain, context=context, **options))
+        except InputError as exc:
+            raise InputError(f"{field_name}.{exc.field}", exc.value, f"{exc.reason} (N = {group.n_anchors})") from None
+        if not finalists:
+            raise InputError(field_name, scenario.arrangements[index].name,
+                             f"the search found no placement for N = {group.n_anchors}")
+        for finalist in finalists:
+            if np.shape(finalist.positions) != (group.n_anchors, 3):
+                raise InputError(field_name, scenario.arrangements[index].name, f"search returned shape "
+                                 f"{np.shape(finalist.positions)} for N = {group.n_anchors}")
+        numbers = tuple(add_task(group, np.asarray(f.positions, float), rank) for rank, f in enumerate(finalists))
+        searches.append(SearchedGroup(group.index, finalists, numbers))
+    return DesignPlan(scenario, int(seed), tags, layouts, groups, combinations, tasks, searches)
+
+
+def searched_arrangements(scenario: Scenario, strategies: Mapping[str, Callable[..., Any]]) -> dict[str, tuple[int, Callable[..., Any], dict[str, Any]]]:
+    """Arrangements whose strategy searches per ranging group (it has ``searches = True``):
+    label → (index, strategy, validated options)."""
+    from anchorplan.models._loading import validate_model
+
+    found = {}
+    for index, arrangement in enumerate(scenario.arrangements):
+        strategy = resolve_step(arrangement.strategy, strategies, f"arrangements[{index}].strategy")
+        if not getattr(strategy, "searches", False):
+            continue
+        options = dict(arrangement.options)
+        model = getattr(strategy, "options_model", None)
+        if model is not None:
+            try:
+                validate_model(model, options)
+            except InputError as exc:
+                raise InputError(f"arrangements[{index}].options.{exc.field}", exc.value, exc.reason) from None
+        found[arrangement.name] = (index, strategy, options)
+    return found

@@ -89,6 +89,12 @@ class DesignResult:
         Eq. (3)–(4) for each error threshold, in the scenario's order.
     warnings : tuple of str
         Weak geometry, ranges beyond the device's σ table, non-converged solves.
+    searched_layouts : dict
+        For searched arrangements (``optimized``), whose placement depends on the device and
+        repeats: (arrangement, N, device, repeats) → the kept placement (N, 3) [m].
+    placement_search : pandas.DataFrame or None
+        One row per Monte-Carlo-confirmed finalist of a search (screened against simulated
+        mean error and F); None without searched arrangements.
     """
 
     scenario: Scenario
@@ -99,6 +105,15 @@ class DesignResult:
     errors: pd.DataFrame
     selections: tuple[Selection, ...]
     warnings: tuple[str, ...] = field(default=())
+    searched_layouts: dict[tuple[str, int, str, int], np.ndarray] = field(default_factory=dict)
+    placement_search: pd.DataFrame | None = None
+
+    def anchors_of(self, arrangement: str, n_anchors: int, device: str, n_repeats: int) -> np.ndarray:
+        """Anchor positions (N, 3) [m] of one combination's layout."""
+        shared = self.layouts.get((arrangement, n_anchors))
+        if shared is not None:
+            return shared
+        return self.searched_layouts[(arrangement, n_anchors, device, n_repeats)]
 
     def recommendation(self, threshold_index: int = 0) -> Recommendation:
         """The optimal combination for the scenario's ``threshold_index``-th error threshold."""
@@ -114,7 +129,8 @@ class DesignResult:
             n_repeats=int(row["repeats"]),
             fusion=str(row["fusion"]),
             solver=str(row["solver"]),
-            anchor_positions=self.layouts[(str(row["arrangement"]), int(row["n_anchors"]))],
+            anchor_positions=self.anchors_of(str(row["arrangement"]), int(row["n_anchors"]), str(row["device"]),
+                                             int(row["repeats"])),
             fraction=float(row[f"F_{label}"]),
             fraction_low=float(row[f"F_low_{label}"]),
             fraction_up=float(row[f"F_up_{label}"]),
@@ -143,7 +159,17 @@ class DesignResult:
             "recommendations": [self.recommendation(i).to_dict() for i in range(len(self.selections))],
             "candidates": [list(s.candidates) for s in self.selections],
             "warnings": list(self.warnings),
+            **({"placement_search": self.screen_agreement()} if self.placement_search is not None else {}),
         }
+
+    def screen_agreement(self) -> dict[str, float]:
+        """How the analytic screen's predictions compare with the Monte-Carlo of its finalists
+        (see :func:`anchorplan.pipeline._confirm.screen_agreement`)."""
+        from anchorplan.pipeline._confirm import screen_agreement
+
+        if self.placement_search is None:
+            return {}
+        return screen_agreement(self.placement_search)
 
     def save(self, folder: str | Path, figures: bool = True) -> Path:
         """Write the results folder (see :func:`anchorplan.write_results`)."""

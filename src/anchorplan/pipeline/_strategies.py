@@ -121,10 +121,12 @@ StrategyFunction = Callable[..., np.ndarray]
 
 # Imported here, after Candidates is defined: the paper's strategies are plain strategy functions.
 from anchorplan.pipeline._paper_configurations import configuration_1, configuration_2  # noqa: E402
+from anchorplan.pipeline._optimized import optimized  # noqa: E402
 
 ARRANGEMENT_STRATEGIES: dict[str, StrategyFunction] = {
     "even-fill": even_fill,
     "explicit": explicit,
     "configuration-1": configuration_1,
     "configuration-2": configuration_2,
+    "optimized": optimized,
 }
