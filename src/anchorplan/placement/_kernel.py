@@ -1,0 +1,316 @@
+"""Compiled kernel of the screen: sum pair terms per placement, invert, integrate ‖e‖.
+
+The formulas are in :mod:`anchorplan.placement._screen`; this module only makes them fast.
+Placements are processed in blocks (one scratch allocation each, blocks in parallel) and tag
+points in tiles, so that the pair terms of one tile for every candidate anchor stay in the
+core's L2 cache while a block of placements reads them.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+
+import numpy as np
+from numba import njit, prange
+
+#: J entries xx, yy, zz, xy, xz, yz [1/m²], then the bias information u β / v: x, y, z [1/m].
+PAIR_FIELDS = 9
+#: F_χ₃ table: cells on [0, CDF_END]; 1 − F_χ₃(9) < 1e-17, so the table ends there.
+CDF_CELLS = 2048
+CDF_END = 9.0
+#: Placements per block, tag points per tile.
+BLOCK = 64
+TILE = 48
+
+#: E[r] for r ~ χ₃ [-]: the mean norm of a standard 3-D normal, √(8/π).
+MEAN_CHI3 = math.sqrt(8.0 / math.pi)
+_SQRT_2_OVER_PI = math.sqrt(2.0 / math.pi)
+
+
+@cache
+def chi3_table() -> np.ndarray:
+    """Cubic Hermite table of F_χ₃ on [0, CDF_END]: rows x, F_χ₃(x) = erf(x/√2) − √(2/π) x e^{-x²/2}, density."""
+    from scipy.special import erf
+
+    x = np.linspace(0.0, CDF_END, CDF_CELLS + 1)
+    cdf = erf(x / math.sqrt(2.0)) - _SQRT_2_OVER_PI * x * np.exp(-0.5 * x * x)
+    pdf = _SQRT_2_OVER_PI * x * x * np.exp(-0.5 * x * x)
+    table = np.ascontiguousarray(np.stack([x, cdf, pdf]))
+    table.setflags(write=False)
+    return table
+
+
+@njit(cache=True, inline="always")
+def _chi3_cdf(x, table):
+    # Cubic Hermite interpolation with exact slopes (error < 1e-12): arithmetic and a gather,
+    # where erf and exp would be scalar library calls.
+    if x >= CDF_END:
+        return 1.0
+    if x <= 0.0:
+        return 0.0
+    n_cells = table.shape[1] - 1
+    h = CDF_END / n_cells
+    s = x / h
+    i = min(int(s), n_cells - 1)
+    u = s - i
+    u2 = u * u
+    u3 = u2 * u
+    return ((2.0 * u3 - 3.0 * u2 + 1.0) * table[1, i] + (u3 - 2.0 * u2 + u) * h * table[2, i]
+            + (3.0 * u2 - 2.0 * u3) * table[1, i + 1] + (u3 - u2) * h * table[2, i + 1])
+
+
+@njit(cache=True)
+def _plane(points, index_row):
+    """Smallest eigenvalue of the anchors' scatter matrix and its unit eigenvector (the normal)."""
+    n = index_row.size
+    cx = cy = cz = 0.0
+    for k in range(n):
+        a = index_row[k]
+        cx += points[a, 0]
+        cy += points[a, 1]
+        cz += points[a, 2]
+    cx /= n
+    cy /= n
+    cz /= n
+    s00 = s11 = s22 = s01 = s02 = s12 = 0.0
+    for k in range(n):
+        a = index_row[k]
+        dx, dy, dz = points[a, 0] - cx, points[a, 1] - cy, points[a, 2] - cz
+        s00 += dx * dx
+        s11 += dy * dy
+        s22 += dz * dz
+        s01 += dx * dy
+        s02 += dx * dz
+        s12 += dy * dz
+    # Closed-form eigenvalues of a symmetric 3×3 matrix (Smith 1961).
+    q = (s00 + s11 + s22) / 3.0
+    p1 = s01 * s01 + s02 * s02 + s12 * s12
+    p2 = (s00 - q) ** 2 + (s11 - q) ** 2 + (s22 - q) ** 2 + 2.0 * p1
+    if p2 <= 1e-300:
+        return 0.0 if q <= 0.0 else q, 0.0, 0.0, 1.0, cx, cy, cz
+    p = math.sqrt(p2 / 6.0)
+    b00, b11, b22 = (s00 - q) / p, (s11 - q) / p, (s22 - q) / p
+    b01, b02, b12 = s01 / p, s02 / p, s12 / p
+    r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02))
+    r = min(1.0, max(-1.0, r))
+    phi = math.acos(r) / 3.0
+    smallest = q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
+    # The eigenvector is orthogonal to the rows of S − λI: the largest cross product of two rows.
+    r0 = (s00 - smallest, s01, s02)
+    r1 = (s01, s11 - smallest, s12)
+    r2 = (s02, s12, s22 - smallest)
+    best = -1.0
+    nx = ny = 0.0
+    nz = 1.0
+    for u, v in ((r0, r1), (r0, r2), (r1, r2)):
+        x = u[1] * v[2] - u[2] * v[1]
+        y = u[2] * v[0] - u[0] * v[2]
+        z = u[0] * v[1] - u[1] * v[0]
+        norm = x * x + y * y + z * z
+        if norm > best:
+            best, nx, ny, nz = norm, x, y, z
+    if best <= 1e-300:
+        # A double smallest eigenvalue (collinear anchors): any plane through the line.
+        row = r0 if abs(r0[0]) + abs(r0[1]) + abs(r0[2]) > 0 else (r1 if abs(r1[0]) + abs(r1[1]) + abs(r1[2]) > 0 else r2)
+        nx, ny, nz = row[1] - row[2], row[2] - row[0], row[0] - row[1]
+        if abs(nx) + abs(ny) + abs(nz) == 0.0:
+            nx, ny, nz = 0.0, -row[2], row[1]
+        best = nx * nx + ny * ny + nz * nz
+    scale = 1.0 / math.sqrt(best)
+    nx, ny, nz = nx * scale, ny * scale, nz * scale
+    # The Rayleigh quotient nᵀSn is accurate to second order in the normal's error, where the
+    # closed-form eigenvalue loses digits to cancellation for thin sets.
+    rayleigh = (s00 * nx * nx + s11 * ny * ny + s22 * nz * nz
+                + 2.0 * (s01 * nx * ny + s02 * nx * nz + s12 * ny * nz))
+    return max(rayleigh, 0.0), nx, ny, nz, cx, cy, cz
+
+
+@njit(cache=True)
+def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta, ill_trace, tolerance,
+                  half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w, radii, radii_w, thresholds,
+                  has_bias, table, mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean, per_tag):
+    n_k = index_sets.shape[1]
+    n_t = tags.shape[0]
+    n_th = thresholds.size
+    n_fields = PAIR_FIELDS if has_bias else 6  # without a bias the g terms are zero
+    n_p = stop - start
+    normal = np.empty((n_p, 3))
+    origin = np.empty((n_p, 3))
+    for i in range(n_p):
+        p = start + i
+        smallest, nx, ny, nz, cx, cy, cz = _plane(points, index_sets[p])
+        planarity[p] = math.sqrt(smallest / n_k)
+        coplanar[p] = planarity[p] <= tolerance
+        normal[i, 0], normal[i, 1], normal[i, 2] = nx, ny, nz
+        origin[i, 0], origin[i, 1], origin[i, 2] = cx, cy, cz
+        mean[p] = 0.0
+        logdet[p] = 0.0
+        n_ill[p] = 0
+        on = 0
+        for k in range(n_k):
+            on += on_counts[index_sets[p, k]]
+        n_on[p] = on
+        for j in range(n_th):
+            frac[p, j] = 0.0
+    acc = np.empty((PAIR_FIELDS, TILE))
+    cov = np.empty((6, TILE))
+    det = np.empty(TILE)
+    tm = np.empty(TILE)
+    tf = np.empty((n_th, TILE))
+    for t0 in range(0, n_t, TILE):
+        nt = min(TILE, n_t - t0)
+        for i in range(n_p):
+            p = start + i
+            acc[:n_fields, :nt] = 0.0
+            for k in range(n_k):
+                a = index_sets[p, k]
+                for f in range(n_fields):
+                    for t in range(nt):
+                        acc[f, t] += terms[a, f, t0 + t]
+            for t in range(nt):
+                a00 = acc[0, t] + delta
+                a11 = acc[1, t] + delta
+                a22 = acc[2, t] + delta
+                a01 = acc[3, t]
+                a02 = acc[4, t]
+                a12 = acc[5, t]
+                m00 = a11 * a22 - a12 * a12
+                m01 = a02 * a12 - a01 * a22
+                m02 = a01 * a12 - a02 * a11
+                m11 = a00 * a22 - a02 * a02
+                m12 = a01 * a02 - a00 * a12
+                m22 = a00 * a11 - a01 * a01
+                d = a00 * m00 + a01 * m01 + a02 * m02
+                inv = 1.0 / d
+                det[t] = d
+                cov[0, t] = m00 * inv
+                cov[1, t] = m11 * inv
+                cov[2, t] = m22 * inv
+                cov[3, t] = m01 * inv
+                cov[4, t] = m02 * inv
+                cov[5, t] = m12 * inv
+            # Σ log det as the log of running products: a few logs per tile, not one per tag point.
+            product = 1.0
+            ill = 0
+            for t in range(nt):
+                product *= det[t]
+                if product > 1e150 or product < 1e-150:
+                    logdet[p] += math.log(product)
+                    product = 1.0
+                if cov[0, t] + cov[1, t] + cov[2, t] > ill_trace:
+                    ill += 1
+            logdet[p] += math.log(product)
+            n_ill[p] += ill
+            tm[:nt] = 0.0
+            tf[:, :nt] = 0.0
+            if not has_bias:
+                # Zero mean: the statistics depend on ωᵀCω only, an even function of ω.
+                for m in range(half_dirs.shape[0]):
+                    x, y, z = half_dirs[m, 0], half_dirs[m, 1], half_dirs[m, 2]
+                    w = half_w[m]
+                    xx, yy, zz, xy, xz, yz = x * x, y * y, z * z, 2.0 * x * y, 2.0 * x * z, 2.0 * y * z
+                    for t in range(nt):
+                        q = cov[0, t] * xx + cov[1, t] * yy + cov[2, t] * zz + cov[3, t] * xy + cov[4, t] * xz + cov[5, t] * yz
+                        tm[t] += w * math.sqrt(q)
+                for t in range(nt):
+                    tm[t] *= MEAN_CHI3
+                if n_th > 0:
+                    for m in range(frac_dirs.shape[0]):
+                        x, y, z = frac_dirs[m, 0], frac_dirs[m, 1], frac_dirs[m, 2]
+                        w = frac_w[m]
+                        xx, yy, zz, xy, xz, yz = x * x, y * y, z * z, 2.0 * x * y, 2.0 * x * z, 2.0 * y * z
+                        for t in range(nt):
+                            q = cov[0, t] * xx + cov[1, t] * yy + cov[2, t] * zz + cov[3, t] * xy + cov[4, t] * xz + cov[5, t] * yz
+                            inv_s = 1.0 / math.sqrt(q)
+                            for j in range(n_th):
+                                tf[j, t] += w * _chi3_cdf(thresholds[j] * inv_s, table)
+            else:
+                for t in range(nt):
+                    _biased_tag(cov[:, t], acc[6, t], acc[7, t], acc[8, t], dirs, dirs_w, radii, radii_w,
+                                thresholds, table, tm, tf, t)
+            total = 0.0
+            for t in range(nt):
+                value = tm[t]
+                if coplanar[p]:
+                    g = t0 + t
+                    mirror = 2.0 * abs(normal[i, 0] * (tags[g, 0] - origin[i, 0])
+                                       + normal[i, 1] * (tags[g, 1] - origin[i, 1])
+                                       + normal[i, 2] * (tags[g, 2] - origin[i, 2]))
+                    value = 0.5 * value + 0.5 * max(value, mirror)
+                    for j in range(n_th):
+                        if mirror > thresholds[j]:
+                            tf[j, t] *= 0.5
+                total += value
+                if per_tag:
+                    tag_mean[p, t0 + t] = value
+                for j in range(n_th):
+                    frac[p, j] += tf[j, t]
+            mean[p] += total
+    for i in range(n_p):
+        p = start + i
+        mean[p] /= n_t
+        logdet[p] /= n_t
+        for j in range(n_th):
+            frac[p, j] /= n_t
+
+
+@njit(cache=True)
+def _biased_tag(c, g0, g1, g2, dirs, dirs_w, radii, radii_w, thresholds, table, tm, tf, t):
+    """E‖e‖ and P(‖e‖ ≤ ε) of e = b + L z along the rays of the full sphere rule."""
+    c00, c11, c22, c01, c02, c12 = c[0], c[1], c[2], c[3], c[4], c[5]
+    b0 = c00 * g0 + c01 * g1 + c02 * g2
+    b1 = c01 * g0 + c11 * g1 + c12 * g2
+    b2 = c02 * g0 + c12 * g1 + c22 * g2
+    # Cholesky factor L of C (C = L Lᵀ); the floors guard rounding in a near-singular C.
+    l00 = math.sqrt(c00)
+    l10 = c01 / l00
+    l20 = c02 / l00
+    l11 = math.sqrt(max(c11 - l10 * l10, 1e-300))
+    l21 = (c12 - l20 * l10) / l11
+    l22 = math.sqrt(max(c22 - l20 * l20 - l21 * l21, 1e-300))
+    bb = b0 * b0 + b1 * b1 + b2 * b2
+    for m in range(dirs.shape[0]):
+        x, y, z = dirs[m, 0], dirs[m, 1], dirs[m, 2]
+        w0 = l00 * x
+        w1 = l10 * x + l11 * y
+        w2 = l20 * x + l21 * y + l22 * z
+        aa = w0 * w0 + w1 * w1 + w2 * w2
+        be = b0 * w0 + b1 * w1 + b2 * w2
+        wm = dirs_w[m]
+        for i in range(radii.size):
+            r = radii[i]
+            tm[t] += wm * radii_w[i] * math.sqrt(max(aa * r * r + 2.0 * be * r + bb, 0.0))
+        for j in range(thresholds.size):
+            # ‖b + r w‖² ≤ ε² ⇔ aa r² + 2 be r + bb − ε² ≤ 0: r between the two roots.
+            disc = be * be - aa * (bb - thresholds[j] * thresholds[j])
+            if disc > 0.0:
+                root = math.sqrt(disc)
+                r_hi = (-be + root) / aa
+                if r_hi > 0.0:
+                    r_lo = max((-be - root) / aa, 0.0)
+                    tf[j, t] += wm * (_chi3_cdf(r_hi, table) - _chi3_cdf(r_lo, table))
+
+
+@njit(parallel=True, cache=True)
+def screen_kernel(terms, points, on_counts, index_sets, tags, delta, ill_trace, tolerance,
+                  half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w, radii, radii_w, thresholds,
+                  has_bias, table, per_tag):
+    """Screen statistics of each index set (see :func:`anchorplan.placement._screen.screen_indexed`)."""
+    n_p = index_sets.shape[0]
+    n_t = tags.shape[0]
+    mean = np.empty(n_p)
+    frac = np.empty((n_p, thresholds.size))
+    logdet = np.empty(n_p)
+    n_ill = np.empty(n_p, np.int64)
+    n_on = np.empty(n_p, np.int64)
+    coplanar = np.empty(n_p, np.bool_)
+    planarity = np.empty(n_p)
+    tag_mean = np.empty((n_p if per_tag else 0, n_t))
+    n_blocks = (n_p + BLOCK - 1) // BLOCK
+    for blk in prange(n_blocks):
+        _screen_block(terms, points, on_counts, index_sets, blk * BLOCK, min(n_p, (blk + 1) * BLOCK), tags,
+                      delta, ill_trace, tolerance, half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w,
+                      radii, radii_w, thresholds, has_bias, table, mean, frac, logdet, n_ill, n_on,
+                      coplanar, planarity, tag_mean, per_tag)
+    return mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean

@@ -1,0 +1,333 @@
+"""Analytic screen of anchor placements: range Fisher information → error bound → predicted errors.
+
+For tag point t and anchor k at distance d_k, with u_k the unit vector from the anchor to the
+tag, the R repeated ranges of the pair average to a range error of variance
+
+    v_k = A²/3 + σ(d_k)²/R       ('per-pair': r_bias is drawn once per pair, so the uniform
+                                   accuracy term does not average out over the repeats)
+    v_k = (A²/3 + σ(d_k)²)/R     ('per-measurement': every repeat draws r_bias afresh)
+
+(A²/3 is the variance of U(−A, A)). Linearised at the true position, the fused position error
+(mean of the repeats' solutions, or solution of the mean ranges: the same to first order) is
+
+    J = δI + Σ_k u_k u_kᵀ / v_k,    C = J⁻¹,    b = C Σ_k u_k β_k / v_k,    e ~ N(b, C),
+
+where β_k = bias_offset + bias_scale · d_k is the device's systematic affine bias (the same for
+every repeat, so it shifts the mean of e by its weighted least-squares projection b; zero for
+every bundled preset) and δ = 1/prior_std² a weak prior (default prior_std: the diagonal of
+the tag points' bounding box) that keeps J invertible for singular geometry. The predicted
+mean error E‖e‖ and F(ε) = P(‖e‖ ≤ ε) come from the fixed sphere × χ₃ rules of
+:mod:`anchorplan.placement._rules`:
+
+    b = 0:   E‖e‖ = √(8/π) Σ_m w_m √(ω_mᵀ C ω_m)          (= √(8/π) R_G(λ₁, λ₂, λ₃), Carlson)
+             F(ε) = Σ_m w_m F_χ₃(ε / √(ω_mᵀ C ω_m)),   F_χ₃(x) = erf(x/√2) − √(2/π) x e^{-x²/2}
+    b ≠ 0:   along each ray e = b + r L ω_m, ‖e‖ ≤ ε holds for r in [r₋, r₊] (roots of a
+             quadratic), so F(ε) = Σ_m w_m [F_χ₃(r₊) − F_χ₃(max(r₋, 0))]; E‖e‖ adds the χ₃
+             Gauss rule over r.
+
+Weak geometry: a tag whose bound has total variance tr C > prior_std²/2 (the ranges tell less
+than the prior in some direction: collinear anchors, fewer than three) is counted ill-
+conditioned; a tag on an anchor (d < 1 nm) gets no information from that anchor and is counted.
+Coplanar anchors (thickness ≤ ``coplanar_tolerance``) leave a mirror image through their plane
+that fits the ranges as well as the truth and that no bound shows: such placements are flagged
+and penalised as if the solver returned the mirror image (error ≈ 2h for a tag at distance h
+from the plane) half of the time: E‖e‖ → ½ E‖e‖ + ½ max(E‖e‖, 2h), F(ε) → ½ F(ε) (1 + [2h ≤ ε]).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from anchorplan._errors import InputError
+from anchorplan.models._device import DeviceModel
+from anchorplan.placement._kernel import PAIR_FIELDS, chi3_table, screen_kernel
+from anchorplan.placement._rules import (
+    DEFAULT_FRACTION_ORDER,
+    DEFAULT_RADIAL_NODES,
+    DEFAULT_SPHERE_ORDER,
+    chi3_rule,
+    half_sphere_rule,
+    sphere_rule,
+)
+from anchorplan.ranging._perturb import BIAS_MODES
+
+#: Range variance floor [m²]: a device with A = σ = 0 would give infinite information.
+MIN_VARIANCE = 1e-12
+#: A tag this close to an anchor [m] gets no direction from it.
+ON_ANCHOR = 1e-9
+
+
+@dataclass(frozen=True)
+class ScreenResult:
+    """Predicted localization quality of each placement (the analytic screen).
+
+    Attributes
+    ----------
+    mean_error : (n_placements,) array [m]
+        Predicted mean error ‖e‖ over the tag points (coplanar placements penalised).
+    predicted_fraction : (n_placements, n_thresholds) array [-]
+        Predicted F(ε_th): mean over tag points of P(‖e‖ ≤ ε_th) (coplanar ones penalised).
+    thresholds : (n_thresholds,) array [m]
+    log_det : (n_placements,) array [-]
+        Mean over tag points of log det(J + δI), J in [1/m²] (information volume; larger is better).
+    ill_conditioned : (n_placements,) int array
+        Tag points whose bound has tr C > prior_std²/2.
+    tag_on_anchor : (n_placements,) int array
+        Tag points closer than 1 nm to an anchor.
+    coplanar : (n_placements,) bool array
+        Anchors on one plane (mirror ambiguity): flagged and penalised.
+    planarity : (n_placements,) array [m]
+        Smallest principal standard deviation of the anchors (0: coplanar).
+    prior_std : float [m]
+        Prior standard deviation behind δ = 1/prior_std² [1/m²].
+    per_tag_mean_error : (n_placements, n_tags) array [m] or None
+        Predicted mean error per tag point, when asked for.
+    """
+
+    mean_error: np.ndarray
+    predicted_fraction: np.ndarray
+    thresholds: np.ndarray
+    log_det: np.ndarray
+    ill_conditioned: np.ndarray
+    tag_on_anchor: np.ndarray
+    coplanar: np.ndarray
+    planarity: np.ndarray
+    prior_std: float
+    per_tag_mean_error: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.mean_error)
+
+    @property
+    def flagged(self) -> np.ndarray:
+        """(n_placements,) bool: coplanar, or any ill-conditioned tag, or a tag on an anchor."""
+        return self.coplanar | (self.ill_conditioned > 0) | (self.tag_on_anchor > 0)
+
+
+@dataclass(frozen=True)
+class ScreenSetup:
+    """The checked screen inputs that do not depend on the placements (plain data)."""
+
+    tag_positions: np.ndarray
+    thresholds: np.ndarray
+    prior_std: float
+    has_bias: bool
+    coplanar_tolerance: float
+    sphere_order: int = DEFAULT_SPHERE_ORDER
+    fraction_order: int = DEFAULT_FRACTION_ORDER
+    radial_nodes: int = DEFAULT_RADIAL_NODES
+
+    @property
+    def delta(self) -> float:
+        """Prior information δ = 1/prior_std² [1/m²]."""
+        return 1.0 / self.prior_std**2
+
+
+def range_variance(distance: np.ndarray, device: DeviceModel, n_repeats: int, bias_mode: str) -> np.ndarray:
+    """Variance [m²] of the repeat-averaged range error at each ideal range ``distance`` [m].
+
+    v = A²/3 + σ(d)²/R ('per-pair') or (A²/3 + σ(d)²)/R ('per-measurement'), floored at 1e-12 m².
+    """
+    accuracy_var = device.accuracy**2 / 3.0
+    sigma2 = device.sigma_at(distance) ** 2
+    if bias_mode == "per-pair":
+        variance = accuracy_var + sigma2 / n_repeats
+    else:
+        variance = (accuracy_var + sigma2) / n_repeats
+    return np.maximum(variance, MIN_VARIANCE)
+
+
+@dataclass(frozen=True)
+class PairTerms:
+    """Information of every anchor–tag pair of a set of anchors, summed per placement.
+
+    Attributes
+    ----------
+    positions : (n_anchors, 3) array [m]
+    terms : (n_anchors, 9, n_tags) array
+        u uᵀ/v (xx, yy, zz, xy, xz, yz) [1/m²] and u β/v (x, y, z) [1/m].
+    on_anchor : (n_anchors,) int array
+        Tag points closer than 1 nm to each anchor (they get no direction from it).
+    """
+
+    positions: np.ndarray
+    terms: np.ndarray
+    on_anchor: np.ndarray
+
+
+def pair_terms(anchor_positions: np.ndarray, tag_positions: np.ndarray, device: DeviceModel,
+               n_repeats: int, bias_mode: str) -> PairTerms:
+    """The :class:`PairTerms` of ``anchor_positions`` (n_anchors, 3) [m] and ``tag_positions`` (n_tags, 3) [m]."""
+    anchors = np.ascontiguousarray(anchor_positions, dtype=float)
+    diff = tag_positions[None, :, :] - anchors[:, None, :]
+    distance = np.sqrt(np.einsum("atd,atd->at", diff, diff))
+    on_anchor = distance < ON_ANCHOR
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.where(on_anchor[..., None], 0.0, diff / distance[..., None])
+    weight = 1.0 / range_variance(distance, device, n_repeats, bias_mode)
+    beta = device.bias_offset + device.bias_scale * distance
+    ux, uy, uz = unit[..., 0], unit[..., 1], unit[..., 2]
+    terms = np.stack([
+        weight * ux * ux, weight * uy * uy, weight * uz * uz,
+        weight * ux * uy, weight * ux * uz, weight * uy * uz,
+        weight * beta * ux, weight * beta * uy, weight * beta * uz,
+    ], axis=1)
+    assert terms.shape[1] == PAIR_FIELDS
+    return PairTerms(anchors, np.ascontiguousarray(terms), on_anchor.sum(axis=1).astype(np.int64))
+
+
+def screen_indexed(pairs: PairTerms, index_sets: np.ndarray, setup: ScreenSetup, per_tag: bool = False) -> ScreenResult:
+    """Screen placements given as index sets into the anchors of ``pairs``.
+
+    Parameters
+    ----------
+    pairs : PairTerms
+        Terms of the anchors the sets index (e.g. all candidate places), for ``setup``'s tags.
+    index_sets : (n_placements, n_chosen) int array
+    setup : ScreenSetup
+    per_tag : bool
+        Also return the per-tag mean errors.
+    """
+    half_dirs, half_w = half_sphere_rule(setup.sphere_order)
+    frac_dirs, frac_w = half_sphere_rule(setup.fraction_order)
+    dirs, dirs_w = sphere_rule(setup.fraction_order)
+    radii, radii_w = chi3_rule(setup.radial_nodes)
+    mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean = screen_kernel(
+        pairs.terms, pairs.positions, pairs.on_anchor, np.ascontiguousarray(index_sets, dtype=np.int64),
+        setup.tag_positions, setup.delta, 0.5 * setup.prior_std**2, setup.coplanar_tolerance,
+        half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w, radii, radii_w, setup.thresholds,
+        setup.has_bias, chi3_table(), per_tag,
+    )
+    return ScreenResult(mean, frac, setup.thresholds, logdet, n_ill, n_on, coplanar, planarity,
+                        setup.prior_std, tag_mean if per_tag else None)
+
+
+def make_setup(tag_positions: np.ndarray, device: DeviceModel, n_repeats: int, bias_mode: str,
+               thresholds, prior_std: float | None = None, coplanar_tolerance: float = 1e-6,
+               sphere_order: int = DEFAULT_SPHERE_ORDER, fraction_order: int = DEFAULT_FRACTION_ORDER) -> ScreenSetup:
+    """Check the screen inputs that do not depend on the placements (raises :class:`InputError`)."""
+    tags = np.ascontiguousarray(tag_positions, dtype=float)
+    if tags.ndim != 2 or tags.shape[1] != 3 or len(tags) == 0:
+        raise InputError("tag_positions", None, f"must be a non-empty (n_tags, 3) array [m], got shape {tags.shape}")
+    if not np.isfinite(tags).all():
+        raise InputError("tag_positions", None, "must be finite")
+    if int(n_repeats) != n_repeats or n_repeats < 1:
+        raise InputError("n_repeats", n_repeats, "must be a whole number ≥ 1")
+    if bias_mode not in BIAS_MODES:
+        raise InputError("bias_mode", bias_mode, f"must be one of {', '.join(BIAS_MODES)}")
+    levels = np.ascontiguousarray(np.atleast_1d(np.asarray(() if thresholds is None else thresholds, float)))
+    if levels.ndim != 1 or not (np.isfinite(levels) & (levels > 0)).all():
+        raise InputError("thresholds", thresholds, "must be positive distances [m]")
+    if prior_std is None:
+        prior_std = max(float(np.linalg.norm(tags.max(axis=0) - tags.min(axis=0))), 1.0)
+    elif not prior_std > 0:
+        raise InputError("prior_std", prior_std, "must be a positive distance [m]")
+    if not coplanar_tolerance >= 0:
+        raise InputError("coplanar_tolerance", coplanar_tolerance, "must be ≥ 0 m")
+    has_bias = device.bias_offset != 0.0 or device.bias_scale != 0.0
+    levels.setflags(write=False)
+    tags.setflags(write=False)
+    return ScreenSetup(tags, levels, float(prior_std), has_bias, float(coplanar_tolerance), int(sphere_order),
+                       int(fraction_order))
+
+
+def screen_placements(
+    anchor_sets: np.ndarray,
+    tag_positions: np.ndarray,
+    device: DeviceModel,
+    n_repeats: int,
+    bias_mode: str = "per-pair",
+    thresholds=None,
+    *,
+    per_tag: bool = False,
+    prior_std: float | None = None,
+    coplanar_tolerance: float = 1e-6,
+    sphere_order: int = DEFAULT_SPHERE_ORDER,
+    fraction_order: int = DEFAULT_FRACTION_ORDER,
+    block: int = 8192,
+) -> ScreenResult:
+    """Predict the localization error of many anchor placements without simulating (module doc).
+
+    Parameters
+    ----------
+    anchor_sets : (n_placements, n_anchors, 3) array [m]
+        Anchor coordinates of each placement (a single (n_anchors, 3) set is accepted).
+    tag_positions : (n_tags, 3) array [m]
+    device : DeviceModel
+        Accuracy A [m], σ per distance bin [m] (looked up with :meth:`DeviceModel.sigma_at`),
+        affine bias (offset [m], scale [-]).
+    n_repeats : int
+        Repeated measurements R per anchor–tag pair, fused by averaging.
+    bias_mode : {"per-pair", "per-measurement"}
+        As in :func:`anchorplan.perturb_ranges`.
+    thresholds : sequence of float [m], optional
+        Error thresholds ε for the predicted F(ε).
+    per_tag : bool
+        Also return the (n_placements, n_tags) per-tag mean errors [m].
+    prior_std : float [m], optional
+        Prior standard deviation: δ = 1/prior_std² [1/m²] regularises J. Default: the diagonal
+        of the tag points' bounding box (at least 1 m).
+    coplanar_tolerance : float [m]
+        Anchor sets thinner than this (smallest principal standard deviation) count as coplanar.
+    sphere_order, fraction_order : int
+        Orders of the Lebedev direction rules for the mean error and for F (3–131; larger is
+        more exact and slower).
+    block : int
+        Placements per batch (bounds the memory of the pair terms of their distinct anchors).
+
+    Returns
+    -------
+    ScreenResult
+    """
+    setup = make_setup(tag_positions, device, n_repeats, bias_mode, thresholds, prior_std, coplanar_tolerance,
+                       sphere_order, fraction_order)
+    sets = np.asarray(anchor_sets, dtype=float)
+    if sets.ndim == 2:
+        sets = sets[None]
+    if sets.ndim != 3 or sets.shape[2] != 3 or sets.shape[1] < 1:
+        raise InputError("anchor_sets", None, f"must be an (n_placements, n_anchors, 3) array [m], got shape {sets.shape}")
+    if not np.isfinite(sets).all():
+        raise InputError("anchor_sets", None, "must be finite")
+    parts = []
+    for start in range(0, max(len(sets), 1), block):
+        chunk = sets[start:start + block]
+        # Placements drawn from a candidate grid share few distinct anchors: compute each
+        # anchor–tag pair term once per batch.
+        unique, inverse = _unique_rows(chunk.reshape(-1, 3))
+        pairs = pair_terms(unique, setup.tag_positions, device, int(n_repeats), bias_mode)
+        parts.append(screen_indexed(pairs, inverse.reshape(chunk.shape[:2]), setup, per_tag))
+    return _concatenate(parts)
+
+
+def _unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct rows and the inverse index, like ``np.unique(axis=0)`` but many times faster.
+
+    Rows are grouped by a fixed linear projection; the grouping is checked exactly, and the
+    slow path taken if two distinct rows ever share a projection.
+    """
+    projection = rows @ np.array([0.7548776662466927, 0.5698402909980532, 0.3247179572447460])
+    keys = np.unique(projection)
+    inverse = np.searchsorted(keys, projection)
+    unique = np.empty((len(keys), 3))
+    unique[inverse] = rows
+    if np.array_equal(unique[inverse], rows):
+        return unique, inverse
+    unique, inverse = np.unique(rows, axis=0, return_inverse=True)
+    return unique, inverse.reshape(-1)
+
+
+def _concatenate(parts: list[ScreenResult]) -> ScreenResult:
+    if len(parts) == 1:
+        return parts[0]
+    first = parts[0]
+
+    def join(name: str) -> np.ndarray:
+        return np.concatenate([getattr(p, name) for p in parts])
+
+    return ScreenResult(
+        join("mean_error"), join("predicted_fraction"), first.thresholds, join("log_det"),
+        join("ill_conditioned"), join("tag_on_anchor"), join("coplanar"), join("planarity"),
+        first.prior_std, join("per_tag_mean_error") if first.per_tag_mean_error is not None else None,
+    )
