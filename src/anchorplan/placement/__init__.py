@@ -1,9 +1,13 @@
 """Where to put the anchors: an analytic screen of placements and a search over candidate places.
 
-See ``docs/placement.md`` for the formulas, the treatment of the affine bias and of weak
-geometry, and the search with its guarantee.
+:func:`screen_placements` predicts, without simulating, the mean error, F(ε) and the
+information log-det of many anchor placements from the Fisher information of the ranges;
+:func:`search_placements` picks the best N of a set of candidate places on that screen. See
+``docs/placement.md`` for the formulas, the treatment of the affine bias and of weak geometry,
+the search and its guarantee, and the measured figures.
 """
 
 from anchorplan.placement._screen import ScreenResult, screen_placements
+from anchorplan.placement._search import OBJECTIVES, Placement, objective_keys, search_placements
 
-__all__ = ["ScreenResult", "screen_placements"]
+__all__ = ["OBJECTIVES", "Placement", "ScreenResult", "objective_keys", "screen_placements", "search_placements"]
