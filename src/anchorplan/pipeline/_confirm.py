@@ -69,7 +69,7 @@ def confirm_finalists(plan: DesignPlan, task_outcomes: Sequence[GroupOutcome]
             np.asarray(search.finalists[keep].positions, float)
         for i, (finalist, score) in enumerate(zip(search.finalists, scores)):
             row = {"arrangement": group.arrangement, "n_anchors": group.n_anchors, "device": group.device.name,
-                   "repeats": group.n_repeats, "rank": finalist.rank, "kept": i == keep,
+                   "repeats": group.n_repeats, "rank": finalist.rank, "kept": i == keep, "found_by": finalist.found_by,
                    "objective": finalist.objective, "predicted_mean_error": finalist.predicted_mean_error,
                    "mean_error": score["mean_error"]}
             for t in thresholds:

@@ -89,10 +89,13 @@ class ScreenedPlacement:
     rank : int
         0 for the best screened.
     objective : float
-        The search's objective value (lower is better).
+        The search's objective value: predicted mean error [m], mean log det J [-] or
+        predicted F(threshold) [-], as the options' ``objective`` says.
     predicted_mean_error : float [m]
     predicted_fraction : dict
         ε [m] → predicted F(ε) [-] at the scenario's error thresholds.
+    found_by : str
+        Which part of the search found it (enumeration, a greedy rule, a restart).
     """
 
     positions: np.ndarray
@@ -100,6 +103,7 @@ class ScreenedPlacement:
     objective: float
     predicted_mean_error: float
     predicted_fraction: dict[float, float]
+    found_by: str = ""
 
 
 def optimized(n_anchors: int, candidates, domain: Domain, *, context: SearchContext,
@@ -120,30 +124,23 @@ def optimized(n_anchors: int, candidates, domain: Domain, *, context: SearchCont
     if len(fixed) > n_anchors:
         raise InputError("options.fixed", [list(p) for p in settings.fixed],
                          f"{len(fixed)} fixed anchors for N = {n_anchors}")
-    threshold = settings.threshold if settings.threshold is not None else context.error_thresholds[0]
+    thresholds = tuple(dict.fromkeys(
+        ((settings.threshold,) if settings.threshold is not None else ()) + tuple(context.error_thresholds)))
     found = search_placements(
         positions, labels, context.tag_positions, context.device, context.n_repeats, n_anchors,
-        bias_mode=context.bias_mode, objective=settings.objective, threshold=threshold,
+        bias_mode=context.bias_mode, objective=settings.objective, threshold=thresholds,
         finalists=settings.finalists, restarts=settings.restarts, enumeration_limit=settings.enumeration_limit,
         min_spacing=settings.min_spacing, fixed=tuple(fixed), max_per_face=settings.max_per_face, seed=context.seed,
     )
     return [
         ScreenedPlacement(
-            positions=np.asarray(p.positions, float), rank=rank, objective=float(p.objective),
-            predicted_mean_error=float(p.predicted_mean_error),
-            predicted_fraction=_predicted_fractions(p, context.tag_positions, context, positions[list(p.indices)]),
+            positions=np.asarray(p.positions, float), rank=rank, objective=float(p.objective_value),
+            predicted_mean_error=float(p.mean_error),
+            predicted_fraction={float(t): float(f) for t, f in zip(p.thresholds, p.predicted_fraction)},
+            found_by=p.found_by,
         )
         for rank, p in enumerate(found)
     ]
-
-
-def _predicted_fractions(placement, tags: np.ndarray, context: SearchContext, anchors: np.ndarray) -> dict[float, float]:
-    from anchorplan.placement import screen_placements
-
-    thresholds = tuple(context.error_thresholds)
-    screened = screen_placements(anchors[None], tags, context.device, context.n_repeats, context.bias_mode,
-                                 thresholds=thresholds)
-    return {t: float(f) for t, f in zip(thresholds, screened.predicted_fraction[0])}
 
 
 def _fixed_indices(fixed: tuple[tuple[float, float, float], ...], positions: np.ndarray) -> list[int]:

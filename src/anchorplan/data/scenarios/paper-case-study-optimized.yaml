@@ -7,7 +7,7 @@
 name: paper-case-study-optimized
 description: >-
   The paper's 15 x 15 x 3 m room and 216 tag points: configurations 1 and 2 against the
-  placement search over the walls (1-m grid, 3 heights) and the ceiling, N = 4..12, DecaWave,
+  placement search over the walls (1-m grid, 4 heights) and the ceiling, N = 4..12, DecaWave,
   BeSpoon, Ubisense, 100 repeats, Levenberg-Marquardt; thresholds 0.3 and 0.6 m.
 domain:
   size: [15.0, 15.0, 3.0]
@@ -16,11 +16,11 @@ tag_region:
   layout: cell-centres
 anchor_places:
   areas:
-    # walls: x (or y) 0, 1, ..., 15 m along the wall; heights 0.25, 1.5, 2.75 m
-    - {plane: y-min, extent: {z: [0.25, 2.75]}, counts: [16, 3]}
-    - {plane: x-max, extent: {z: [0.25, 2.75]}, counts: [16, 3]}
-    - {plane: y-max, extent: {z: [0.25, 2.75]}, counts: [16, 3]}
-    - {plane: x-min, extent: {z: [0.25, 2.75]}, counts: [16, 3]}
+    # walls: x (or y) 0, 1, ..., 15 m along the wall; heights 0, 1, 2, 3 m
+    - {plane: y-min, counts: [16, 4]}
+    - {plane: x-max, counts: [16, 4]}
+    - {plane: y-max, counts: [16, 4]}
+    - {plane: x-min, counts: [16, 4]}
     # ceiling: 0.75, 2.25, ..., 14.25 m in x and y (a 1.5-m grid, 0.75 m from the walls)
     - {plane: ceiling, extent: {x: [0.75, 14.25], y: [0.75, 14.25]}, counts: [10, 10]}
 arrangements:
