@@ -1,6 +1,7 @@
 # The paper's room (Section V, Table III) with the placement search beside its two fixed
 # configurations: where should the anchors go? Candidate places: the four walls on a 1-m grid at
-# three heights and the ceiling on a 1.5-m grid. `optimized` searches them for every N, device and
+# four heights (0, 1, 2, 3 m: floor and ceiling edges included, as configuration 2's corners are)
+# and the ceiling on a 1.5-m grid. `optimized` searches them for every N, device and
 # repeats with an analytic screen (Fisher information of the ranges under the device model),
 # then confirms its best screened placements by Monte-Carlo with the same ranges as the rest of
 # the design. Results: docs/placement.md.
