@@ -98,17 +98,20 @@ class DesignChain:
         fusion_steps = {name: resolve_step(name, fusions, "simulation.fusion") for name in sim.fusion}
         return ResolvedSteps(strategies, solver_steps, fusion_steps, perturb)
 
-    def plan(self, scenario: Scenario, seed: int | None = None) -> DesignPlan:
+    def plan(self, scenario: Scenario, seed: int | None = None,
+             search_progress: Callable[[int, int], None] | None = None) -> DesignPlan:
         """Resolve the steps and plan the run: layouts, groups, combinations and tasks.
 
         Everything that can refuse an input does so here, before anything is simulated.
         ``seed`` overrides ``scenario.seed``; with neither, fresh entropy (kept in the plan).
+        ``search_progress(done, total)`` follows the placement searches of searched arrangements.
         """
         entropy = seed if seed is not None else scenario.seed
         if entropy is None:
             entropy = int(np.random.SeedSequence().entropy)  # type: ignore[arg-type]
         steps = self.resolve_steps(scenario)
-        return plan_design(scenario, int(entropy), steps, self.chunk_size or scenario.simulation.chunk_size)
+        return plan_design(scenario, int(entropy), steps, self.chunk_size or scenario.simulation.chunk_size,
+                           search_progress)
 
     def run(
         self,
@@ -117,6 +120,7 @@ class DesignChain:
         *,
         progress: ProgressCallback | None = None,
         checkpoint_dir: str | Path | None = None,
+        search_progress: ProgressCallback | None = None,
     ) -> DesignResult:
         """Plan, execute every task, score each outcome and select the optimum (eq. 3–4).
 
@@ -131,8 +135,10 @@ class DesignChain:
             Folder where each finished task is saved; a rerun of the same scenario and seed
             loads them instead of recomputing, so an interrupted run loses nothing it had
             finished.
+        search_progress : callable, optional
+            ``search_progress(searches_done, searches_total)`` while placements are searched.
         """
-        plan = self.plan(scenario, seed)
+        plan = self.plan(scenario, seed, search_progress)
         total, done = plan.total_solves, 0
 
         def advance(n: int) -> None:
@@ -173,6 +179,7 @@ def design(
     *,
     progress: ProgressCallback | None = None,
     checkpoint_dir: str | Path | None = None,
+    search_progress: ProgressCallback | None = None,
     **steps: Any,
 ) -> DesignResult:
     """Run the design tool on ``scenario`` (paper Fig. 2) and return a :class:`DesignResult`.
@@ -180,4 +187,5 @@ def design(
     ``steps`` are :class:`DesignChain` parameters (``strategies``, ``solvers``, ``fusions``,
     ``perturbation``, ``chunk_size``).
     """
-    return DesignChain(**steps).run(scenario, seed, progress=progress, checkpoint_dir=checkpoint_dir)
+    return DesignChain(**steps).run(scenario, seed, progress=progress, checkpoint_dir=checkpoint_dir,
+                                    search_progress=search_progress)

@@ -112,7 +112,8 @@ def evaluators_for(scenario: Scenario, fusions, solvers, solver_steps, fusion_st
     )
 
 
-def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size: int) -> DesignPlan:
+def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size: int,
+                search_progress: Callable[[int, int], None] | None = None) -> DesignPlan:
     """Plan a design run (resolved steps in, plain tasks out).
 
     Parameters
@@ -123,6 +124,9 @@ def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size:
     steps : ResolvedSteps
     chunk_size : int
         Most simulated ranges held at once.
+    search_progress : callable, optional
+        ``search_progress(searches_done, searches_total)`` after each placement search (one
+        per ranging group of a searched arrangement).
     """
     sim = scenario.simulation
     tags = tag_positions(scenario)
@@ -143,10 +147,13 @@ def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size:
         ))
         return len(tasks) - 1
 
+    n_searches = sum(1 for g in groups if g.arrangement in searched)
     for group in groups:
         if group.arrangement not in searched:
             add_task(group, layouts[(group.arrangement, group.n_anchors)])
             continue
+        if search_progress is not None and not searches:
+            search_progress(0, n_searches)
         index, strategy, options = searched[group.arrangement]
         context = SearchContext(tags, group.device, group.n_repeats, sim.bias_mode,
                                 tuple(scenario.target.error_thresholds), int(group_key(seed, group.index)))
@@ -164,6 +171,8 @@ def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size:
                                  f"{np.shape(finalist.positions)} for N = {group.n_anchors}")
         numbers = tuple(add_task(group, np.asarray(f.positions, float), rank) for rank, f in enumerate(finalists))
         searches.append(SearchedGroup(group.index, finalists, numbers))
+        if search_progress is not None:
+            search_progress(len(searches), n_searches)
     return DesignPlan(scenario, int(seed), tags, layouts, groups, combinations, tasks, searches)
 
 
