@@ -4,57 +4,42 @@ The stable public surface is :data:`__all__`; everything else lives in private m
 """
 
 from anchorplan._errors import InputError, UnknownNameError
-from anchorplan.models import (
-    DeviceModel,
-    Scenario,
-    device_presets,
-    example_names,
-    get_device_preset,
-    load_device_file,
-    load_scenario,
-)
-from anchorplan.pipeline import (
-    ARRANGEMENT_STRATEGIES,
-    FUSIONS,
-    DesignChain,
-    DesignResult,
-    Recommendation,
-    Selection,
-    design,
-    select_combination,
-)
-from anchorplan.positioning import SOLVERS, LocateResult, locate
-from anchorplan.ranging import ideal_ranges, perturb_ranges
-from anchorplan.statistics import ecdf, ecdf_limits, localization_errors, normalized_error
-from anchorplan.frontends.results import write_results
 
 __version__ = "0.1.0"
 
-# Calibration and validation pull in scipy.stats (over a second to import): load them only
-# when one of their names is first used, so `anchorplan design` starts fast.
+# Every name is loaded when first used: `import anchorplan` itself reads no numpy, pandas or
+# numba, so the `anchorplan` command reaches its own code (and its Ctrl-C handling) at once,
+# and `anchorplan design` does not pay for scipy.stats (calibration, validation).
 _LAZY = {
-    "CalibrationResult": "anchorplan.calibration",
-    "calibrate_device": "anchorplan.calibration",
-    "sample_size_study": "anchorplan.calibration",
-    "Experiment": "anchorplan.validation",
-    "ValidationResult": "anchorplan.validation",
-    "load_experiment": "anchorplan.validation",
-    "validate": "anchorplan.validation",
+    **dict.fromkeys(("DeviceModel", "Scenario", "device_presets", "example_names", "get_device_preset",
+                     "load_device_file", "load_scenario"), "anchorplan.models"),
+    **dict.fromkeys(("ARRANGEMENT_STRATEGIES", "FUSIONS", "DesignChain", "DesignResult", "Recommendation",
+                     "Selection", "design", "select_combination"), "anchorplan.pipeline"),
+    **dict.fromkeys(("SOLVERS", "LocateResult", "locate"), "anchorplan.positioning"),
+    **dict.fromkeys(("ideal_ranges", "perturb_ranges"), "anchorplan.ranging"),
+    **dict.fromkeys(("ecdf", "ecdf_limits", "localization_errors", "normalized_error"), "anchorplan.statistics"),
+    "write_results": "anchorplan.frontends.results",
+    **dict.fromkeys(("CalibrationResult", "calibrate_device", "sample_size_study"), "anchorplan.calibration"),
+    **dict.fromkeys(("Experiment", "ValidationResult", "load_experiment", "validate"), "anchorplan.validation"),
 }
+_SUBPACKAGES = ("calibration", "frontends", "geometry", "models", "pipeline", "positioning", "ranging",
+                "statistics", "validation")
 
 
 def __getattr__(name: str):
-    if name in _LAZY:
-        import importlib
+    import importlib
 
+    if name in _LAZY:
         value = getattr(importlib.import_module(_LAZY[name]), name)
         globals()[name] = value
         return value
+    if name in _SUBPACKAGES:  # `ap.pipeline.tag_positions` without importing anchorplan.pipeline
+        return importlib.import_module(f"anchorplan.{name}")
     raise AttributeError(f"module 'anchorplan' has no attribute {name!r}")
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+    return sorted(set(globals()) | set(_LAZY) | set(_SUBPACKAGES))
 
 __all__ = [
     "ARRANGEMENT_STRATEGIES",

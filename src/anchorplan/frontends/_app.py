@@ -7,6 +7,7 @@ from typing import Any, Callable, TypeVar
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from anchorplan._errors import InputError
 
@@ -23,17 +24,23 @@ error_console = Console(stderr=True, soft_wrap=True)
 F = TypeVar("F", bound=Callable[..., Any])
 
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, what shells report for Ctrl-C
 
 
 def reports_input_errors(function: F) -> F:
-    """Turn an :class:`InputError` into one red line on stderr and exit code 2, no traceback."""
+    """Turn an :class:`InputError` into one red line on stderr and exit code 2, and Ctrl-C
+    (while the command reads and checks its input, say) into one line and exit code 130;
+    never a traceback. The message is user text (a field's value): escaped, never markup."""
 
     @functools.wraps(function)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return function(*args, **kwargs)
         except InputError as exc:
-            error_console.print(f"[bold red]error:[/] {exc.message}", highlight=False, markup=True)
+            error_console.print(f"[bold red]error:[/] {escape(exc.message)}", highlight=False, markup=True)
             raise typer.Exit(EXIT_BAD_INPUT) from None
+        except KeyboardInterrupt:
+            error_console.print("[yellow]interrupted[/]", highlight=False)
+            raise typer.Exit(EXIT_INTERRUPTED) from None
 
     return wrapper  # type: ignore[return-value]

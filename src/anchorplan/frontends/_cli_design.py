@@ -47,10 +47,10 @@ def _print_recommendation(result) -> None:
     for i in range(len(result.selections)):
         best = result.recommendation(i)
         status = "[green]target met[/]" if best.target_met else "[yellow]target NOT met[/]"
-        console.rule(f"[bold]{scenario.name}[/]: recommendation for ε_th = {best.threshold:g} m ({status})")
+        console.rule(f"[bold]{escape(scenario.name)}[/]: recommendation for ε_th = {best.threshold:g} m ({status})")
         console.print(
-            f"[bold]{best.n_anchors} anchors[/], arrangement [bold]{best.arrangement}[/], device "
-            f"[bold]{best.device}[/], {best.n_repeats} repeats ({best.fusion}), solver {best.solver}"
+            f"[bold]{best.n_anchors} anchors[/], arrangement [bold]{escape(best.arrangement)}[/], device "
+            f"[bold]{escape(best.device)}[/], {best.n_repeats} repeats ({escape(best.fusion)}), solver {escape(best.solver)}"
         )
         console.print(
             f"F({best.threshold:g} m) = [bold]{100 * best.fraction:.1f} %[/] "
@@ -61,7 +61,7 @@ def _print_recommendation(result) -> None:
             f"mean error {best.mean_error:.3f} m, 95th percentile {best.p95_error:.3f} m; "
             f"energy {_si(best.energy, 'J')}, time {_si(best.time, 's')} per localization"
         )
-        console.print(f"[dim]why: {best.reason}[/]")
+        console.print(f"[dim]why: {escape(best.reason)}[/]")
         table = Table("anchor", "x [m]", "y [m]", "z [m]", box=None)
         for k, p in enumerate(best.anchor_positions):
             table.add_row(f"A{k + 1}", f"{p[0]:.3f}", f"{p[1]:.3f}", f"{p[2]:.3f}")
@@ -109,24 +109,44 @@ def design(
     refuse_overwriting_inputs(inputs, folders={"--out": folder},
                               scratch={"--out (its checkpoint folder)": partial} if partial else None)
     started = time.perf_counter()
-    with Progress(
+    # the bar starts with the first finished chunk: a refusal raised while the run still
+    # checks its layouts and solver options is the only line printed
+    bar = Progress(
         TextColumn("[bold]simulating[/]"), BarColumn(), MofNCompleteColumn(), TextColumn("solves"),
         TimeElapsedColumn(), TimeRemainingColumn(), console=console, transient=False,
-    ) as bar:
-        task = bar.add_task("design", total=None)
+    )
+    task = None
 
-        def progress(done: int, total: int) -> None:
-            bar.update(task, completed=done, total=total)
+    def progress(done: int, total: int) -> None:
+        nonlocal task
+        if task is None:
+            bar.start()
+            task = bar.add_task("design", total=total)
+        bar.update(task, completed=done, total=total)
 
-        try:
-            result = run_design(loaded, seed, progress=progress, checkpoint_dir=partial)
-        except KeyboardInterrupt:
+    def stop_bar() -> None:
+        # only a started bar: stop() of one never started (or stopped twice) prints a blank line
+        nonlocal task
+        if task is not None:
             bar.stop()
-            kept = f"; finished work is kept in {partial} — rerun the same command to resume" if partial else ""
-            error_console.print(f"[yellow]interrupted[/]: nothing written to {folder}{kept}")
-            raise typer.Exit(130) from None
+            task = None
+
+    try:
+        result = run_design(loaded, seed, progress=progress, checkpoint_dir=partial)
+    except KeyboardInterrupt:
+        stop_bar()
+        kept = f"; finished work is kept in {partial} — rerun the same command to resume" if partial else ""
+        error_console.print(f"[yellow]interrupted[/]: nothing written to {escape(str(folder))}{escape(kept)}")
+        raise typer.Exit(130) from None
+    finally:
+        stop_bar()
     elapsed = time.perf_counter() - started
-    write_results(result, folder, figures=figures)
+    try:
+        write_results(result, folder, figures=figures)
+    except KeyboardInterrupt:
+        error_console.print(f"[yellow]interrupted[/] while writing: {escape(str(folder))} holds its complete "
+                            "old results or the new ones, never a mix — rerun the same command to finish")
+        raise typer.Exit(130) from None
     if partial is not None:
         import shutil
 
@@ -134,7 +154,7 @@ def design(
     _print_recommendation(result)
     _print_warning_counts(result)
     console.print(f"{len(result.combinations)} combinations, {int(result.combinations['n_solves'].sum()):,} solves in {elapsed:.1f} s; seed {result.seed}")
-    console.print(f"results written to [bold]{folder}[/]")
+    console.print(f"results written to [bold]{escape(str(folder))}[/]")
 
 
 @app.command()
@@ -146,7 +166,7 @@ def example(name: Optional[str] = typer.Argument(None, help="Bundled scenario to
     if name is None:
         table = Table(Column("name", no_wrap=True), "description")
         for entry in example_names():
-            table.add_row(entry, load_scenario(entry).description.strip())
+            table.add_row(escape(entry), escape(load_scenario(entry).description.strip()))
         console.print(table)
         console.print("Print one with [bold]anchorplan example NAME > my-site.yaml[/]")
         return
@@ -165,7 +185,7 @@ def devices() -> None:
         edges = device.sigma_bin_edges
         bins = ", ".join(f"{edges[i]:g}-{edges[i + 1]:g}: {s:.3f}" for i, s in enumerate(device.sigma))
         bias = f"{device.bias_offset:+.3f} m {device.bias_scale:+.4f}·r" if (device.bias_offset or device.bias_scale) else "none"
-        table.add_row(device.name, f"{device.accuracy:.3f}", bins, bias, device.description)
+        table.add_row(escape(device.name), f"{device.accuracy:.3f}", bins, bias, escape(device.description))
     console.print(table)
     console.print("σ values are approximate; see each preset's 'source'. Your own: [bold]anchorplan calibrate[/].")
 
@@ -179,7 +199,7 @@ def strategies() -> None:
     for title, registry in (("arrangement strategies", ARRANGEMENT_STRATEGIES), ("solvers", SOLVERS), ("fusion rules", FUSIONS)):
         table = Table("name", "what it does", title=title)
         for key, function in registry.items():
-            table.add_row(key, (function.__doc__ or "").strip().splitlines()[0])
+            table.add_row(escape(key), escape((function.__doc__ or "").strip().splitlines()[0]))
         console.print(table)
 
 

@@ -1,19 +1,19 @@
 """CLI commands ``calibrate`` and ``validate``: measured data against the model.
 
-Both write into a temporary folder beside the destination and move the files into place only
-when everything succeeded, so a bad input leaves nothing behind.
+Both write into a staging folder beside the destination and move the files into place only
+when everything succeeded, so a bad input leaves nothing behind; a killed run's staging folder
+is deleted by the next run (:mod:`anchorplan.frontends.results`).
 """
 
 from __future__ import annotations
 
 import os
-import shutil
-import tempfile
 from pathlib import Path
 from typing import Optional
 
 import typer
 import yaml
+from rich.markup import escape
 from rich.table import Table
 
 from anchorplan._errors import InputError
@@ -41,6 +41,30 @@ def _move_into_place(staging: Path, targets: dict[str, Path]) -> None:
         os.replace(staging / name, target)
 
 
+def _place_folder(staging: Path, folder: Path, names: set[str]) -> None:
+    """Put the staged files ``names`` into ``folder``.
+
+    Where that loses nothing — ``folder`` absent, or holding only files of these names (an
+    earlier run's) — the staged folder is swapped in whole, so ``folder`` is at every instant
+    the complete old or the complete new one. A folder with other files in it (or the
+    working directory) gets the files moved in one by one, each replaced atomically.
+    """
+    from anchorplan.frontends.results import swap_in
+
+    where = folder.resolve()
+    here = Path.cwd().resolve()
+    if where.is_dir():
+        own = all(entry.name in names and entry.is_file() and not entry.is_symlink() for entry in where.iterdir())
+        whole = own and where != here and where not in here.parents
+    else:
+        whole = not os.path.lexists(where)
+    if whole:
+        swap_in(staging, folder)
+    else:
+        folder.mkdir(parents=True, exist_ok=True)
+        _move_into_place(staging, {name: folder / name for name in names})
+
+
 def _calibration_targets(out: Path, figures: bool, ranges: Path) -> dict[str, Path]:
     """Staged name → destination of every file ``calibrate`` writes; none may be its input."""
     from anchorplan.frontends._guard import refuse_overwriting_inputs
@@ -60,7 +84,7 @@ def _calibration_targets(out: Path, figures: bool, ranges: Path) -> dict[str, Pa
 def _print_calibration(result, study) -> None:
     for condition, fit in result.fits.items():
         level = f"{fit.confidence:.0%}"
-        console.rule(f"[bold]{result.device_name(condition)}[/]: {fit.n_ranges} ranges at {fit.n_points} points, "
+        console.rule(f"[bold]{escape(result.device_name(condition))}[/]: {fit.n_ranges} ranges at {fit.n_points} points, "
                      f"{fit.distance_span[0]:.1f}–{fit.distance_span[1]:.1f} m")
         table = Table("parameter", "value", f"{level} interval", box=None)
         for label, estimate, scale, unit in (
@@ -75,7 +99,7 @@ def _print_calibration(result, study) -> None:
             table.add_row(f"σ {b.low:g}–{b.high:g} m [cm]", _fmt(b.sigma.value, 100, 2),
                           f"{_fmt(b.sigma.low, 100, 2)} … {_fmt(b.sigma.high, 100, 2)}{note}")
         console.print(table)
-        console.print(f"outliers: {fit.outliers.n_dropped} of {fit.outliers.keep.size} ranges dropped — {fit.outliers.reason}")
+        console.print(f"outliers: {fit.outliers.n_dropped} of {fit.outliers.keep.size} ranges dropped — {escape(fit.outliers.reason)}")
     if study is None:
         return
     console.rule("[bold]how few measurements are enough[/]")
@@ -83,7 +107,7 @@ def _print_calibration(result, study) -> None:
     table.add_row("", "", "", "[cm]", "[cm/m]", "[cm]", "[cm]", "ok", "ok", "ok", "ok")
     for row in study.rows:
         table.add_row(
-            row.condition, str(row.n_ranges), str(row.n_points),
+            escape(row.condition), str(row.n_ranges), str(row.n_points),
             *(_fmt(row.spreads[name].median, 100.0, 2) for name in ("bias_offset", "bias_scale", "accuracy", "sigma")),
             *(f"{100 * row.within[c]:.0f}%" for c in ("sigma", "sigma_pooled", "accuracy", "bias")),
         )
@@ -91,7 +115,7 @@ def _print_calibration(result, study) -> None:
     console.print("[dim]medians over the subsets (5–95 % spreads in the CSV); 'ok': share of subsets within "
                   "tolerance of the full-data fit[/]")
     for line in study.conclusions():
-        console.print(f"• {line}")
+        console.print(f"• {escape(line)}")
 
 
 @app.command()
@@ -144,8 +168,10 @@ def calibrate(
         ]
     targets = _calibration_targets(out, figures, ranges)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=out.parent, prefix=".calibrate-") as staging_name:
-        staging = Path(staging_name)
+    from anchorplan.frontends.results import repair_folder, staging_folder
+
+    repair_folder(out)  # only deletes staging folders that killed runs left beside it
+    with staging_folder(out) as staging:
         (staging / "device.yaml").write_text(
             "# Written by `anchorplan calibrate`; use it as a device file in scenarios and experiments.\n"
             + yaml.safe_dump(file_data, sort_keys=False, allow_unicode=True),
@@ -161,16 +187,16 @@ def calibrate(
             sample_size_figure(study, staging / "sample-size.png")
         _print_calibration(result, study)
         _move_into_place(staging, targets)
-    console.print(f"[green]wrote[/] {', '.join(str(p) for p in targets.values())}")
+    console.print(f"[green]wrote[/] {escape(', '.join(str(p) for p in targets.values()))}")
 
 
 def _print_verdicts(result) -> None:
     experiment = result.experiment
     k = experiment.comparison.coverage_factor
-    console.rule(f"[bold]{experiment.name}[/] ({experiment.kind}{', planar' if experiment.planar else ''}, "
-                 f"device {experiment.device.name}, solver {experiment.solver})")
+    console.rule(f"[bold]{escape(experiment.name)}[/] ({experiment.kind}{', planar' if experiment.planar else ''}, "
+                 f"device {escape(experiment.device.name)}, solver {escape(experiment.solver)})")
     for note in result.notes:
-        console.print(f"[yellow]note:[/] {note}")
+        console.print(f"[yellow]note:[/] {escape(note)}")
     table = Table("", "name", f"measured [m] (± k={k:g})", f"simulated [m] (± k={k:g})", "E_n", "verdict", box=None)
     for v in result.verdicts():
         measured = "–" if _fmt(v.measured) == "–" else f"{v.measured:.3f} ± {_fmt(v.measured_uncertainty)}"
@@ -179,7 +205,7 @@ def _print_verdicts(result) -> None:
             verdict = "prediction" if result.is_prediction and v.kind != "overall" else ""
         else:
             verdict = "[green]compatible[/]" if v.compatible else "[red]incompatible[/]"
-        table.add_row(v.kind, v.name, measured, simulated, _fmt(v.normalized_error, digits=2), verdict)
+        table.add_row(escape(v.kind), escape(v.name), measured, simulated, _fmt(v.normalized_error, digits=2), verdict)
     console.print(table)
     if result.dynamic is not None:
         console.print("[dim]paths: cross-track offset of the line fit at mid-path ± its band; E_n: the largest along the path[/]")
@@ -208,11 +234,12 @@ def validate(
     source = Path(experiment)
     inputs = referenced_files(source) if source.is_file() else []
     folder = out or Path("anchorplan-results") / loaded.name
-    with console.status(f"solving the measured ranges and simulating '{loaded.name}'"):
+    with console.status(f"solving the measured ranges and simulating '{escape(loaded.name)}'"):
         result = run_validation(loaded)
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{folder.name}-"))
-    try:
+    from anchorplan.frontends.results import repair_folder, staging_folder
+
+    repair_folder(folder)
+    with staging_folder(folder) as staging:
         written = write_validation_files(result, staging)
         if figures:
             from anchorplan.frontends._measure_figures import validation_figures
@@ -220,9 +247,6 @@ def validate(
             written += validation_figures(result, staging)
         targets = {p.name: folder / p.name for p in written}
         refuse_overwriting_inputs(inputs, files={f"--out ({name})": path for name, path in targets.items()})
-        folder.mkdir(parents=True, exist_ok=True)
-        _move_into_place(staging, targets)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+        _place_folder(staging, folder, set(targets))
     _print_verdicts(result)
-    console.print(f"[green]wrote[/] {len(written)} files to {folder}/")
+    console.print(f"[green]wrote[/] {len(written)} files to {escape(str(folder))}/")

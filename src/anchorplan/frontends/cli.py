@@ -1,18 +1,44 @@
-"""Entry point of the ``anchorplan`` command: collects the command modules."""
+"""Entry point of the ``anchorplan`` command: collects the command modules.
+
+Ctrl-C at any moment — while Python imports the commands, while a command reads and checks
+its input, while it computes — ends the command with one line on stderr and exit code 130
+(128 + SIGINT, what shells expect), never a traceback.
+"""
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
+import sys
 
-from anchorplan.frontends import _cli_design  # noqa: F401  (registers design, example, devices)
-from anchorplan.frontends._app import app
+EXIT_INTERRUPTED = 130
 
-# calibrate / validate (measured data) live in their own module
-if importlib.util.find_spec("anchorplan.frontends._cli_measure") is not None:
-    importlib.import_module("anchorplan.frontends._cli_measure")
+
+def _interrupted() -> None:
+    # plain write, not rich: this may run before rich is imported, or while it is importing
+    sys.stderr.write("interrupted\n")
+    sys.stderr.flush()
+
+
+try:
+    import importlib
+    import importlib.util
+
+    from anchorplan.frontends import _cli_design  # noqa: F401  (registers design, example, devices)
+    from anchorplan.frontends._app import app
+
+    # calibrate / validate (measured data) live in their own module
+    if importlib.util.find_spec("anchorplan.frontends._cli_measure") is not None:
+        importlib.import_module("anchorplan.frontends._cli_measure")
+except KeyboardInterrupt:
+    _interrupted()
+    raise SystemExit(EXIT_INTERRUPTED) from None
 
 
 def main() -> None:
     """Run the CLI."""
-    app()
+    try:
+        app()
+    except KeyboardInterrupt:
+        # reached only outside a command (click parsing the arguments); commands report
+        # their own interruption (see _app.reports_input_errors)
+        _interrupted()
+        raise SystemExit(EXIT_INTERRUPTED) from None

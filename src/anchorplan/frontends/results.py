@@ -1,17 +1,27 @@
-"""Result files of a design run: YAML, JSON, CSV, Parquet and PNG, written all-or-nothing."""
+"""Result files of a design run: YAML, JSON, CSV, Parquet and PNG, written all-or-nothing.
+
+A results folder is filled in a hidden staging folder beside it and swapped in whole, so the
+folder at ``--out`` is always a complete old or a complete new one, whatever kills the run.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
+import os
+import re
+import secrets
 import shutil
-import tempfile
+import sys
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterator
 
 import numpy as np
 import pandas as pd
 import yaml
 
+from anchorplan._fault import fault_point
 from anchorplan.pipeline._result import DesignResult
 
 
@@ -33,29 +43,179 @@ def layouts_table(result: DesignResult) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def replace_folder(folder: str | Path, fill: Callable[[Path], None]) -> Path:
-    """Fill a fresh temporary folder with ``fill`` and, only if it succeeds, move it to ``folder``.
+#: Names of the hidden working folders beside a results folder ``<name>``:
+#: ``.<name>.<kind>-<pid>-<token>``, kind ``staging`` (being filled), ``old`` (the previous
+#: folder, complete, retired during a portable swap) or ``trash`` (being deleted).
+_WORK_KINDS = ("staging", "old", "trash")
+_RENAME_EXCHANGE = 2  # linux/fs.h
+_AT_FDCWD = -100
 
-    An existing ``folder`` is replaced only when the new one is complete; on any failure the
-    temporary folder is removed and ``folder`` is left as it was.
-    """
-    folder = Path(folder)
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
+
+def _work_folder(folder: Path, kind: str) -> Path:
+    return folder.with_name(f".{folder.name}.{kind}-{os.getpid()}-{secrets.token_hex(4)}")
+
+
+def _work_folders(folder: Path) -> list[tuple[str, int, Path]]:
+    """(kind, owner pid, path) of every working folder beside ``folder``, any run's."""
+    pattern = re.compile(re.escape(f".{folder.name}.") + rf"({'|'.join(_WORK_KINDS)})-(\d+)-([0-9a-f]+)")
+    found = []
+    for entry in folder.parent.iterdir() if folder.parent.is_dir() else ():
+        match = pattern.fullmatch(entry.name)
+        if match and entry.is_dir() and not entry.is_symlink():
+            found.append((match[1], int(match[2]), entry))
+    return found
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` still runs (a zombie counts as alive until its parent reaps it)."""
+    if pid == os.getpid():
+        return True
+    if os.name == "nt":
+        import ctypes
+
+        kernel = ctypes.windll.kernel32  # type: ignore[attr-defined]
+        handle = kernel.OpenProcess(0x1000, False, pid)  # PROCESS_QUERY_LIMITED_INFORMATION
+        if not handle:
+            return ctypes.GetLastError() == 5  # access denied: it exists
+        code = ctypes.c_ulong()
+        kernel.GetExitCodeProcess(handle, ctypes.byref(code))
+        kernel.CloseHandle(handle)
+        return code.value == 259  # STILL_ACTIVE
     try:
-        fill(staging)
-        if folder.exists():
-            retired = folder.with_name(f".{folder.name}.old")
-            if retired.exists():
-                shutil.rmtree(retired)
-            folder.rename(retired)
-            staging.rename(folder)
-            shutil.rmtree(retired)
-        else:
-            staging.rename(folder)
-    except BaseException:
+        os.kill(pid, 0)  # signal 0: existence check only, nothing is sent
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True  # exists, owned by someone else
+    return True
+
+
+def _discard(path: Path, folder: Path, swapping: bool = False) -> None:
+    """Delete a working folder; renamed to ``trash`` first so that a half-deleted folder is
+    never mistaken for a complete retired one."""
+    trash = _work_folder(folder, "trash")
+    os.rename(path, trash)
+    if swapping:
+        fault_point("swap")
+    shutil.rmtree(trash, ignore_errors=True)
+
+
+def repair_folder(folder: str | Path) -> Path:
+    """Clean what killed runs left beside ``folder``; bring ``folder`` back if it went missing.
+
+    Working folders of runs that still run are left alone (their pid is in the name). If
+    ``folder`` is missing and a dead run retired it during a swap, the newest retired copy
+    (complete by construction) is renamed back. Everything else of dead runs is deleted,
+    as is the ``.<name>.old`` folder of earlier versions once ``folder`` exists again.
+    """
+    folder = _target(folder)
+    dead = [(kind, path) for kind, pid, path in _work_folders(folder) if not _alive(pid)]
+    legacy = folder.with_name(f".{folder.name}.old")
+    if legacy.is_dir() and not legacy.is_symlink():
+        dead.append(("old", legacy))
+    if not os.path.lexists(folder):
+        retired = sorted((path for kind, path in dead if kind == "old"), key=lambda p: p.stat().st_mtime)
+        if retired:
+            os.rename(retired[-1], folder)
+            dead = [(kind, path) for kind, path in dead if path != retired[-1]]
+    for _, path in dead:
+        _discard(path, folder)
+    return folder
+
+
+def _target(folder: str | Path) -> Path:
+    """The folder to replace: through a symbolic link to its target (the link stays a link)."""
+    folder = Path(folder)
+    return folder.resolve() if folder.is_symlink() else Path(os.path.abspath(folder))
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two directories in one atomic step (Linux ``renameat2(RENAME_EXCHANGE)``).
+
+    False where the system or the file system cannot (other platforms, old C libraries,
+    NFS): the caller then takes the portable way.
+    """
+    if not sys.platform.startswith("linux"):
+        return False
+    import ctypes
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    renameat2.argtypes = (ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint)
+    if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    code = ctypes.get_errno()
+    if code in (errno.ENOSYS, errno.EINVAL, errno.EOPNOTSUPP, errno.ENOTSUP):
+        return False
+    raise OSError(code, os.strerror(code), str(b))
+
+
+@contextlib.contextmanager
+def staging_folder(folder: str | Path) -> Iterator[Path]:
+    """A fresh hidden folder beside ``folder`` to fill, gone when the block ends.
+
+    Named after this process, so another run's :func:`repair_folder` leaves it alone while
+    this process lives and deletes it once a kill left it behind. Whatever is still in it
+    at the end of the block (all of it if the block failed) is deleted.
+    """
+    folder = _target(folder)
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    staging = _work_folder(folder, "staging")
+    staging.mkdir()
+    try:
+        yield staging
+    finally:
+        # after swap_in nothing is left at this name (renamed to `folder`, or to trash)
         shutil.rmtree(staging, ignore_errors=True)
-        raise
+
+
+def swap_in(staging: Path, folder: str | Path) -> None:
+    """Put the complete folder ``staging`` at ``folder``, retiring what was there.
+
+    At every instant ``folder`` is the old folder or the new one. With
+    ``renameat2(RENAME_EXCHANGE)`` that holds for every path on disk; on the portable way
+    there is one moment with no ``folder`` (old folder retired as ``.<name>.old-…``, new one
+    still staged), and :func:`repair_folder` in the next run renames the old one back.
+    Fault points (``ANCHORPLAN_FAULT=swap:N``): 1 before the swap; exchange: 2 swapped (the
+    old folder at the staging name), 3 the old folder renamed to trash; portable: 2 old
+    folder retired, 3 new folder in place, 4 old folder renamed to trash.
+    """
+    folder = _target(folder)
+    fault_point("swap")
+    if not os.path.lexists(folder):
+        os.rename(staging, folder)
+    elif _exchange(staging, folder):
+        fault_point("swap")
+        _discard(staging, folder, swapping=True)
+    else:
+        retired = _work_folder(folder, "old")
+        os.rename(folder, retired)
+        fault_point("swap")
+        try:
+            os.rename(staging, folder)
+        except BaseException:
+            if not os.path.lexists(folder):
+                os.rename(retired, folder)
+            raise
+        fault_point("swap")
+        _discard(retired, folder, swapping=True)
+
+
+def replace_folder(folder: str | Path, fill: Callable[[Path], None]) -> Path:
+    """Fill a fresh staging folder with ``fill`` and, only if it succeeds, swap it in at ``folder``.
+
+    ``folder`` is always the complete old folder or the complete new one, even if the
+    process is killed at any instant (see :func:`swap_in`); a failing ``fill`` leaves it
+    as it was. What killed earlier runs left beside it is cleaned first
+    (:func:`repair_folder`), so a successful run leaves no hidden folder behind.
+    """
+    folder = repair_folder(folder)
+    with staging_folder(folder) as staging:
+        fill(staging)
+        swap_in(staging, folder)
     return folder
 
 

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from anchorplan._fault import fault_point
 from anchorplan.pipeline._evaluate import GroupOutcome
 
 
@@ -35,6 +36,7 @@ class Checkpoint:
             arrays[f"counts_{i}"] = np.array([outcome.n_solves[key], outcome.n_nonconverged[key]])
         temporary = self._path(index).with_suffix(".tmp.npz")
         np.savez(temporary, **arrays)
+        fault_point("checkpoint")  # tests only: ANCHORPLAN_FAULT=checkpoint:N kills the run here
         temporary.replace(self._path(index))  # atomic: a half-written group is never loaded
 
     def load(self, index: int, keys: list[tuple[str, str]], n_tags: int) -> GroupOutcome | None:
