@@ -3,14 +3,13 @@
 The stable public surface is :data:`__all__`; everything else lives in private modules.
 """
 
-from anchorplan._errors import InputError, UnknownNameError
-
 __version__ = "0.1.0"
 
-# Every name is loaded when first used: `import anchorplan` itself reads no numpy, pandas or
-# numba, so the `anchorplan` command reaches its own code (and its Ctrl-C handling) at once,
+# Every name is loaded when first used: `import anchorplan` itself imports nothing (no numpy,
+# pandas or numba), so the `anchorplan` command reaches its own code (and its Ctrl-C handling) at once,
 # and `anchorplan design` does not pay for scipy.stats (calibration, validation).
 _LAZY = {
+    **dict.fromkeys(("InputError", "UnknownNameError"), "anchorplan._errors"),
     **dict.fromkeys(("DeviceModel", "Scenario", "device_presets", "example_names", "get_device_preset",
                      "load_device_file", "load_scenario"), "anchorplan.models"),
     **dict.fromkeys(("ARRANGEMENT_STRATEGIES", "FUSIONS", "DesignChain", "DesignResult", "Recommendation",

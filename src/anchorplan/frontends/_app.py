@@ -26,6 +26,18 @@ F = TypeVar("F", bound=Callable[..., Any])
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, what shells report for Ctrl-C
 
+#: Whether this process already said it was interrupted (typer turns a Ctrl-C that falls
+#: between its own steps into exit code 130 without a word; the entry point then says it).
+interruption_reported = False
+
+
+def report_interruption(message: str = "[yellow]interrupted[/]") -> typer.Exit:
+    """Print the one line about a Ctrl-C (markup: escape user text in it) and return the exit."""
+    global interruption_reported
+    interruption_reported = True
+    error_console.print(message, highlight=False)
+    return typer.Exit(EXIT_INTERRUPTED)
+
 
 def reports_input_errors(function: F) -> F:
     """Turn an :class:`InputError` into one red line on stderr and exit code 2, and Ctrl-C
@@ -40,7 +52,6 @@ def reports_input_errors(function: F) -> F:
             error_console.print(f"[bold red]error:[/] {escape(exc.message)}", highlight=False, markup=True)
             raise typer.Exit(EXIT_BAD_INPUT) from None
         except KeyboardInterrupt:
-            error_console.print("[yellow]interrupted[/]", highlight=False)
-            raise typer.Exit(EXIT_INTERRUPTED) from None
+            raise report_interruption() from None
 
     return wrapper  # type: ignore[return-value]

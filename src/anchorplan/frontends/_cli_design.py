@@ -11,7 +11,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.markup import escape
 from rich.table import Column, Table
 
-from anchorplan.frontends._app import app, console, error_console, reports_input_errors
+from anchorplan.frontends._app import app, console, report_interruption, reports_input_errors
 
 DEFAULT_EXAMPLE = "paper-case-study"
 
@@ -136,17 +136,15 @@ def design(
     except KeyboardInterrupt:
         stop_bar()
         kept = f"; finished work is kept in {partial} — rerun the same command to resume" if partial else ""
-        error_console.print(f"[yellow]interrupted[/]: nothing written to {escape(str(folder))}{escape(kept)}")
-        raise typer.Exit(130) from None
+        raise report_interruption(f"[yellow]interrupted[/]: nothing written to {escape(str(folder))}{escape(kept)}") from None
     finally:
         stop_bar()
     elapsed = time.perf_counter() - started
     try:
         write_results(result, folder, figures=figures)
     except KeyboardInterrupt:
-        error_console.print(f"[yellow]interrupted[/] while writing: {escape(str(folder))} holds its complete "
-                            "old results or the new ones, never a mix — rerun the same command to finish")
-        raise typer.Exit(130) from None
+        raise report_interruption(f"[yellow]interrupted[/] while writing: {escape(str(folder))} holds its complete "
+                                  "old results or the new ones, never a mix — rerun the same command to finish") from None
     if partial is not None:
         import shutil
 

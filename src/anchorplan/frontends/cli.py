@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import sys
 
-EXIT_INTERRUPTED = 130
+EXIT_INTERRUPTED = 130  # _app.EXIT_INTERRUPTED; defined here too, for before _app is imported
 
 
 def _interrupted() -> None:
@@ -22,7 +22,7 @@ try:
     import importlib
     import importlib.util
 
-    from anchorplan.frontends import _cli_design  # noqa: F401  (registers design, example, devices)
+    from anchorplan.frontends import _app, _cli_design  # noqa: F401  (_cli_design registers design, example, devices)
     from anchorplan.frontends._app import app
 
     # calibrate / validate (measured data) live in their own module
@@ -37,8 +37,12 @@ def main() -> None:
     """Run the CLI."""
     try:
         app()
-    except KeyboardInterrupt:
-        # reached only outside a command (click parsing the arguments); commands report
-        # their own interruption (see _app.reports_input_errors)
+    except KeyboardInterrupt:  # while typer builds the command tree
         _interrupted()
         raise SystemExit(EXIT_INTERRUPTED) from None
+    except SystemExit as stop:
+        # typer ends a Ctrl-C while it parses the arguments with a silent exit 130; a
+        # command says so itself (_app.reports_input_errors)
+        if stop.code == EXIT_INTERRUPTED and not _app.interruption_reported:
+            _interrupted()
+        raise

@@ -219,6 +219,15 @@ def replace_folder(folder: str | Path, fill: Callable[[Path], None]) -> Path:
     return folder
 
 
+def _quiet_on_ctrl_c(task: Callable[[], object]) -> None:
+    """A forked writer: Ctrl-C reaches the whole process group, but only the parent answers
+    it (one line); a child would print a traceback of its own."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    task()
+
+
 def run_side_by_side(tasks: list[Callable[[], object]]) -> None:
     """Run independent file-writing tasks, one per core where the platform can fork.
 
@@ -234,11 +243,15 @@ def run_side_by_side(tasks: list[Callable[[], object]]) -> None:
             task()
         return
     context = multiprocessing.get_context("fork")
-    children = [context.Process(target=task) for task in tasks[1:]]
+    children = [context.Process(target=_quiet_on_ctrl_c, args=(task,)) for task in tasks[1:]]
     for child in children:
         child.start()
     try:
         tasks[0]()
+    except BaseException:
+        for child in children:  # Ctrl-C or a failure here: the staging folder is discarded anyway
+            child.terminate()
+        raise
     finally:
         for child in children:
             child.join()
