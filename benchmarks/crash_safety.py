@@ -13,7 +13,7 @@ After the kill:
 * the rerun (the same command) must succeed, its files byte-identical to an uninterrupted
   run's, with no hidden folder and no checkpoint folder left beside OUT.
 
-    python benchmarks/crash_safety.py              # 20 random SIGKILLs + fault points + SIGTERM/SIGINT
+    python benchmarks/crash_safety.py              # 24 random SIGKILLs + fault points + SIGTERM/SIGINT
     python benchmarks/crash_safety.py --kills 40 --seed 3
 """
 
@@ -166,13 +166,15 @@ def try_case(case: Case, work: Path, setup: dict) -> dict:
     rc, err = run(command(setup["scenario"], out, case.portable), environment(case.fault),
                   delay=case.delay, sig=case.signal)
     left, safe = state(out, old, setup["new"], case.portable)
+    # how far the run had come: checkpoint groups saved (0 while importing and checking input)
+    saved = len(list(out.with_name(out.name + ".partial").glob("*/group-*[0-9].npz")))
     rerun_rc, rerun_err = run(command(setup["scenario"], out), environment())
     identical = rerun_rc == 0 and digests(out) == setup["new"]
     remains = leftovers(out)
     lines = [line for line in err.splitlines() if line.strip()]
     quiet = "Traceback" not in err and (case.signal != signal.SIGINT or len(lines) <= 1)
     shutil.rmtree(folder)
-    return {"case": case, "rc": rc, "state": left, "safe": safe, "identical": identical, "remains": remains,
+    return {"case": case, "rc": rc, "state": left, "saved": saved, "safe": safe, "identical": identical, "remains": remains,
             "quiet": quiet, "stderr": err, "rerun_stderr": rerun_err,
             "ok": safe and identical and not remains and quiet}
 
@@ -180,18 +182,20 @@ def try_case(case: Case, work: Path, setup: dict) -> dict:
 def cases(n_kills: int, seconds: float, seed: int) -> list[Case]:
     """``n_kills`` SIGKILLs at random moments, every fault point, and SIGTERM / SIGINT."""
     rng = random.Random(seed)
-    chosen = [Case(signal.SIGKILL, delay=rng.uniform(0.0, seconds), old_folder=i % 2 == 0) for i in range(n_kills)]
-    chosen += [Case(signal.SIGKILL, fault=f"checkpoint:{k}", old_folder=k % 2 == 1) for k in (1, 5)]
+    # moments within the run's span (process start to files written), not after its end
+    chosen = [Case(signal.SIGKILL, delay=rng.uniform(0.0, 0.85 * seconds), old_folder=i % 2 == 0)
+              for i in range(n_kills)]
+    chosen += [Case(signal.SIGKILL, fault=f"checkpoint:{k}", old_folder=i == 1) for i, k in enumerate((1, 7))]
     chosen += [Case(signal.SIGKILL, fault=f"swap:{k}", old_folder=True) for k in (1, 2, 3)]
     chosen += [Case(signal.SIGKILL, fault=f"swap:{k}", old_folder=True, portable=True) for k in (2, 3, 4)]
     for sig in (signal.SIGTERM, signal.SIGINT):
-        chosen += [Case(sig, delay=rng.uniform(0.0, seconds), old_folder=i % 2 == 1) for i in range(3)]
+        chosen += [Case(sig, delay=rng.uniform(0.0, 0.85 * seconds), old_folder=i % 2 == 1) for i in range(3)]
     return chosen
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--kills", type=int, default=20, help="SIGKILLs at random moments (default 20)")
+    parser.add_argument("--kills", type=int, default=24, help="SIGKILLs at random moments (default 24)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the moments")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="anchorplan-crash-") as name:
@@ -199,19 +203,24 @@ def main() -> None:
         setup = prepare(work)
         print(f"uninterrupted run: {setup['seconds']:.2f} s (process start to files written); "
               f"{len(setup['new'])} files")
-        print(f"{'moment':<32} {'signal':<8} {'--out before':<13} {'rc':>5}  {'--out after the kill':<24} "
-              f"{'rerun identical':<16} leftovers")
+        print(f"{'moment':<32} {'signal':<8} {'--out before':<13} {'rc':>5} {'groups saved':>12}  "
+              f"{'--out after the kill':<24} {'rerun identical':<16} leftovers")
         results = []
         for case in cases(args.kills, setup["seconds"], args.seed):
             outcome = try_case(case, work, setup)
             results.append(outcome)
             print(f"{case.moment:<32} {signal.Signals(case.signal).name:<8} "
-                  f"{'old folder' if case.old_folder else 'none':<13} {outcome['rc']:>5}  {outcome['state']:<24} "
+                  f"{'old folder' if case.old_folder else 'none':<13} {outcome['rc']:>5} {outcome['saved']:>12}  "
+                  f"{outcome['state']:<24} "
                   f"{'yes' if outcome['identical'] else 'NO':<16} {', '.join(outcome['remains']) or 'none'}"
-                  + ("" if outcome["quiet"] else "  (traceback or several lines on stderr)"))
-        kills = [r for r in results if r["case"].signal == signal.SIGKILL]
-        print(f"SIGKILL: {sum(r['ok'] for r in kills)} of {len(kills)} reruns identical, --out complete, nothing left")
-        print(f"all signals: {sum(r['ok'] for r in results)} of {len(results)}")
+                  + ("" if outcome["quiet"] else "  (traceback or several lines on stderr)")
+                  + ("  (had finished before the signal)" if outcome["rc"] == 0 else ""))
+        kills = [r for r in results if r["case"].signal == signal.SIGKILL and r["rc"] != 0]
+        late = sum(r["rc"] == 0 for r in results)
+        print(f"SIGKILL: {sum(r['ok'] for r in kills)} of {len(kills)} killed runs: --out complete (old or new), "
+              f"rerun identical, nothing left beside it")
+        print(f"all signals: {sum(r['ok'] for r in results)} of {len(results)} "
+              f"({late} runs had finished before their signal)")
         failed = [r for r in results if not r["ok"]]
         for r in failed[:3]:
             print(f"--- {r['case'].moment}: stderr of the interrupted run / of the rerun\n{r['stderr']}\n{r['rerun_stderr']}")

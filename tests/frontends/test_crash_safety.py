@@ -145,3 +145,40 @@ def test_ctrl_c_at_startup_prints_one_line_and_exits_130(setup, tmp_path, delay)
     assert "Traceback" not in err and len([line for line in err.splitlines() if line.strip()]) == 1, err
     assert "interrupted" in err
     assert list(tmp_path.iterdir()) == []
+
+
+# --- validate: the same staging, whole swap where it loses nothing ----------------------------
+
+
+def test_validate_replaces_its_own_earlier_folder_in_one_swap(tmp_path):
+    from typer.testing import CliRunner
+
+    from anchorplan.frontends.cli import app
+
+    out = tmp_path / "static"
+    command = ["validate", "paper-static-validation", "--out", str(out), "--no-figures"]
+    first = CliRunner().invoke(app, command)
+    assert first.exit_code == 0, first.output
+    files, inode = harness.digests(out), out.stat().st_ino
+    again = CliRunner().invoke(app, command)
+    assert again.exit_code == 0, again.output
+    assert harness.digests(out) == files and out.stat().st_ino != inode  # a new folder, same files
+    assert [p.name for p in tmp_path.iterdir()] == ["static"]
+
+
+@pytest.mark.parametrize("extra", [None, "notes.txt"], ids=["own-folder", "with-a-users-file"])
+def test_staged_files_swap_in_whole_only_where_that_loses_nothing(tmp_path, extra):
+    from anchorplan.frontends._cli_measure import _place_folder
+    from anchorplan.frontends.results import staging_folder
+
+    out = _folder(tmp_path / "out", "old")
+    if extra:
+        (out / extra).write_text("mine")
+    inode = out.stat().st_ino
+    with staging_folder(out) as staging:
+        (staging / "summary.json").write_text("new")
+        _place_folder(staging, out, {"summary.json"})
+    assert (out / "summary.json").read_text() == "new"
+    assert (out.stat().st_ino == inode) == bool(extra)  # swapped whole only without the user's file
+    assert not extra or (out / extra).read_text() == "mine"
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]

@@ -212,11 +212,11 @@ def replace_folder(folder: str | Path, fill: Callable[[Path], None]) -> Path:
     as it was. What killed earlier runs left beside it is cleaned first
     (:func:`repair_folder`), so a successful run leaves no hidden folder behind.
     """
-    folder = repair_folder(folder)
-    with staging_folder(folder) as staging:
+    target = repair_folder(folder)
+    with staging_folder(target) as staging:
         fill(staging)
-        swap_in(staging, folder)
-    return folder
+        swap_in(staging, target)
+    return Path(folder)
 
 
 def _quiet_on_ctrl_c(task: Callable[[], object]) -> None:
