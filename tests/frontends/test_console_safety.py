@@ -47,3 +47,19 @@ def test_a_refusal_inside_the_run_is_not_preceded_by_a_progress_bar(tiny_data, t
     lines = [line for line in run.output.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith("error:") and "no_such_option" in lines[0], run.output
     assert "simulating" not in run.output
+
+
+def test_the_cli_module_loads_no_numerics_so_ctrl_c_at_start_up_meets_its_handler():
+    # Ctrl-C during an import that runs before cli.py's guard would print a traceback: the
+    # package and the CLI module must load without numpy, pandas, numba or scipy
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    src = str(Path(__file__).resolve().parents[2] / "src")
+    code = ("import sys, anchorplan.frontends.cli; "
+            "print(sorted(m for m in ('numpy', 'pandas', 'numba', 'scipy') if m in sys.modules))")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, (src, os.environ.get("PYTHONPATH")))))
+    loaded = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert loaded.stdout.strip() == "[]"
