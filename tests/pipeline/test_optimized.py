@@ -36,7 +36,7 @@ def test_bad_options_give_one_line_naming_the_field(tiny_data, tmp_path, options
     out = tmp_path / "out"
     run = CliRunner().invoke(app, ["design", str(path), "--out", str(out), "--no-figures"])
     assert run.exit_code == 2, run.output
-    lines = [line for line in run.output.splitlines() if line.strip() and not line.startswith("simulating")]
+    lines = [line for line in run.output.splitlines() if line.strip()]
     assert len(lines) == 1 and field in lines[0] and words in lines[0], run.output
     assert not out.exists() and not (tmp_path / "out.partial").exists()
 
