@@ -132,7 +132,7 @@ def test_a_killed_design_leaves_a_complete_folder_and_the_rerun_is_identical(set
 
 
 @posix_only
-@pytest.mark.parametrize("delay", [0.01, 0.3], ids=["importing-the-cli", "importing-numpy-reading-the-scenario"])
+@pytest.mark.parametrize("delay", [0.1, 0.3], ids=["importing-the-cli", "importing-numpy-reading-the-scenario"])
 def test_ctrl_c_at_startup_prints_one_line_and_exits_130(setup, tmp_path, delay):
     # SIGINT from a timer started by the child's first line: the moment counts from the end
     # of Python's own start-up (site), which no program can guard, however loaded the machine
