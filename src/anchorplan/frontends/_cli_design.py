@@ -42,6 +42,17 @@ def _print_warning_counts(result) -> None:
         console.print("[dim]details per combination: combinations.csv, column 'warnings'[/]")
 
 
+def _print_placement_search(result) -> None:
+    """One line on how well the analytic screen ranked the placements it sent to Monte-Carlo."""
+    if result.placement_search is None:
+        return
+    agreement = result.screen_agreement()
+    rho = agreement.get("spearman_mean_error")
+    rank = f"; Spearman ρ of screened against simulated mean error {rho:.2f}" if rho is not None else ""
+    console.print(f"placement search: {agreement['n_finalists']} finalists confirmed by Monte-Carlo{rank} "
+                  f"(placement_search.csv, placement_screen.png)")
+
+
 def _print_recommendation(result) -> None:
     scenario = result.scenario
     for i in range(len(result.selections)):
@@ -112,17 +123,26 @@ def design(
     # the bar starts with the first finished chunk: a refusal raised while the run still
     # checks its layouts and solver options is the only line printed
     bar = Progress(
-        TextColumn("[bold]simulating[/]"), BarColumn(), MofNCompleteColumn(), TextColumn("solves"),
+        TextColumn("[bold]{task.description}[/]"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[unit]}"),
         TimeElapsedColumn(), TimeRemainingColumn(), console=console, transient=False,
     )
     task = None
+    tasks: dict[str, object] = {}
 
-    def progress(done: int, total: int) -> None:
+    def advance(stage: str, unit: str, done: int, total: int) -> None:
         nonlocal task
         if task is None:
             bar.start()
-            task = bar.add_task("design", total=total)
-        bar.update(task, completed=done, total=total)
+            task = True
+        if stage not in tasks:
+            tasks[stage] = bar.add_task(stage, total=total, unit=unit)
+        bar.update(tasks[stage], completed=done, total=total)
+
+    def progress(done: int, total: int) -> None:
+        advance("simulating", "solves", done, total)
+
+    def search_progress(done: int, total: int) -> None:
+        advance("searching placements", "(N, device, repeats)", done, total)
 
     def stop_bar() -> None:
         # only a started bar: stop() of one never started (or stopped twice) prints a blank line
@@ -132,7 +152,7 @@ def design(
             task = None
 
     try:
-        result = run_design(loaded, seed, progress=progress, checkpoint_dir=partial)
+        result = run_design(loaded, seed, progress=progress, checkpoint_dir=partial, search_progress=search_progress)
     except KeyboardInterrupt:
         stop_bar()
         kept = f"; finished work is kept in {partial} — rerun the same command to resume" if partial else ""
@@ -150,6 +170,7 @@ def design(
 
         shutil.rmtree(partial, ignore_errors=True)
     _print_recommendation(result)
+    _print_placement_search(result)
     _print_warning_counts(result)
     console.print(f"{len(result.combinations)} combinations, {int(result.combinations['n_solves'].sum()):,} solves in {elapsed:.1f} s; seed {result.seed}")
     console.print(f"results written to [bold]{escape(str(folder))}[/]")

@@ -152,8 +152,6 @@ def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size:
         if group.arrangement not in searched:
             add_task(group, layouts[(group.arrangement, group.n_anchors)])
             continue
-        if search_progress is not None and not searches:
-            search_progress(0, n_searches)
         index, strategy, options = searched[group.arrangement]
         context = SearchContext(tags, group.device, group.n_repeats, sim.bias_mode,
                                 tuple(scenario.target.error_thresholds), int(group_key(seed, group.index)))
