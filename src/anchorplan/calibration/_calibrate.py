@@ -18,6 +18,7 @@ from anchorplan.calibration._fit import (
 )
 from anchorplan.calibration._measurements import RangeMeasurements, read_range_measurements
 from anchorplan.calibration._outliers import DEFAULT_THRESHOLD
+from anchorplan.calibration._parameters import check_bin_edges, check_fit_parameters
 from anchorplan.calibration._subsets import DEFAULT_REPEATS_PER_POINT, draw_subset
 from anchorplan.models._device import DeviceModel
 
@@ -107,6 +108,9 @@ class CalibrationResult:
                 "rule": fit.outliers.reason,
             },
         }
+        dropped = self.measurements.dropped
+        if dropped is not None:
+            report["invalid_ranges"] = dropped.as_dict(condition if self.has_conditions else None)
         if self.subset is not None:
             report["subset"] = dict(self.subset)
         return report
@@ -124,10 +128,19 @@ class CalibrationResult:
 def _parse_edges(bin_edges: tuple[float, ...] | None, measurements: RangeMeasurements) -> tuple[float, ...]:
     if bin_edges is None:
         return default_bin_edges(float(measurements.true_distance.max()), DEFAULT_BIN_WIDTH)
-    edges = tuple(float(e) for e in bin_edges)
-    if len(edges) < 2 or edges[0] != 0.0 or any(b <= a for a, b in zip(edges, edges[1:])):
-        raise InputError("bins", list(edges), "must start at 0 and increase strictly, with at least two edges")
-    return edges
+    return check_bin_edges("bin_edges", tuple(bin_edges))
+
+
+def _refuse_no_spread(fits: dict[str, ConditionFit], source: str) -> None:
+    """σ = 0 in every bin means exact or copied ranges: no noise model can be fitted to them."""
+    for condition, fit in fits.items():
+        if not any(b.dof > 0 and b.sigma.value > 0.0 for b in fit.sigma_bins):
+            raise InputError(
+                "column 'range'", None,
+                f"condition {condition!r}: the repeated ranges of every measurement point are identical "
+                "(σ = 0 in every bin): exact or copied ranges cannot calibrate the repeatability σ",
+                source,
+            )
 
 
 def calibrate_device(
@@ -167,7 +180,18 @@ def calibrate_device(
     Returns
     -------
     CalibrationResult
+
+    Raises
+    ------
+    InputError
+        A parameter out of its limits (``calibration._parameters``; the field is the
+        parameter's name), ``max_samples`` above the ranges of every condition, unusable data
+        (too few points or distances, no repeated ranges, σ = 0 everywhere).
     """
+    check_fit_parameters(
+        bin_edges=bin_edges, confidence=confidence, outlier_threshold=outlier_threshold,
+        max_samples=max_samples, repeats_per_point=repeats_per_point, seed=seed,
+    )
     data = measurements if isinstance(measurements, RangeMeasurements) else read_range_measurements(measurements)
     if data.size == 0:
         raise InputError("file", None, "has no ranges", data.source)
@@ -175,8 +199,12 @@ def calibrate_device(
     groups = data.group_ids()
     subset_info = None
     if max_samples is not None:
-        if max_samples < 1 or repeats_per_point < 1:
-            raise InputError("max_samples", max_samples, "must be ≥ 1 (and repeats_per_point ≥ 1)")
+        largest = max(int((data.condition == c).sum()) for c in data.conditions)
+        if max_samples > largest:
+            raise InputError(
+                "max_samples", max_samples,
+                f"exceeds the {largest} ranges of the largest condition; leave it out to fit all ranges",
+            )
         rng = np.random.default_rng(seed)
         rows = [
             np.flatnonzero(data.condition == c)[draw_subset(groups[data.condition == c], max_samples, repeats_per_point, rng)]
@@ -192,4 +220,5 @@ def calibrate_device(
             data.subset(mask), edges, condition=condition, confidence=confidence,
             outlier_threshold=outlier_threshold, groups=groups[mask],
         )
+    _refuse_no_spread(fits, data.source)
     return CalibrationResult(name, fits, data.has_conditions, edges, data, subset_info, groups)

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from anchorplan._errors import InputError
+from anchorplan.calibration._invalid import MAX_PLAUSIBLE_RANGE, NO_ANCHOR, DroppedRanges, screen_ranges
 from anchorplan.calibration._table import numeric_column, read_table, text_column
 
 REQUIRED_COLUMNS = ("true_distance", "range")
@@ -35,6 +37,9 @@ class RangeMeasurements:
         Whether the file had a condition column (then a calibration is fitted per condition).
     source : str
         The file the ranges came from (or a description).
+    dropped : DroppedRanges or None
+        Invalid ranges left out when read with ``drop_invalid`` (None: none were dropped
+        because dropping was not asked for).
     """
 
     true_distance: np.ndarray
@@ -43,6 +48,7 @@ class RangeMeasurements:
     condition: np.ndarray
     has_conditions: bool = False
     source: str = ""
+    dropped: DroppedRanges | None = None
 
     def __post_init__(self) -> None:
         n = self.true_distance.shape[0]
@@ -92,6 +98,7 @@ class RangeMeasurements:
             self.condition[mask_or_index],
             self.has_conditions,
             self.source,
+            self.dropped,
         )
 
     @classmethod
@@ -115,22 +122,43 @@ class RangeMeasurements:
         return cls(distance, np.asarray(measured_range, dtype=float).ravel(), labels, conditions, condition is not None, source)
 
 
-def read_range_measurements(path: str | Path) -> RangeMeasurements:
+def read_range_measurements(path: str | Path, *, drop_invalid: bool = False) -> RangeMeasurements:
     """Read a calibration CSV: one row per measured range.
 
-    Columns: ``true_distance`` [m] and ``range`` [m] (both finite and > 0), optional ``anchor``
-    (id) and ``condition`` (e.g. LOS / NLOS; a calibration is fitted per condition).
+    Columns: ``true_distance`` [m] (finite, > 0, ≤ ``MAX_PLAUSIBLE_RANGE``) and ``range`` [m],
+    optional ``anchor`` (id) and ``condition`` (e.g. LOS / NLOS; a calibration is fitted per
+    condition). Ranges must be valid in the sense of ``calibration._invalid`` (a number,
+    > 0, within the plausible span).
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file (UTF-8).
+    drop_invalid : bool
+        Leave invalid ranges out, counted per anchor and reason in ``dropped``, instead of
+        stopping at the first.
 
     Raises
     ------
     InputError
-        Missing column, empty cell, non-numeric, NaN or non-positive value; the message
-        names the file, row and column.
+        Unreadable file, missing column, empty cell, non-numeric, NaN, non-positive or
+        implausible value (without ``drop_invalid``), or every range invalid; the message names
+        the file, row and column.
     """
     source = str(path)
     table = read_table(path, REQUIRED_COLUMNS, OPTIONAL_COLUMNS)
-    distance = numeric_column(table, "true_distance", source, positive=True)
-    measured = numeric_column(table, "range", source, positive=True)
+    distance = numeric_column(table, "true_distance", source, positive=True, maximum=MAX_PLAUSIBLE_RANGE)
     anchor = text_column(table, "anchor", source) if "anchor" in table.columns else None
     condition = text_column(table, "condition", source) if "condition" in table.columns else None
-    return RangeMeasurements.from_arrays(distance, measured, anchor, condition, source)
+    measured, keep, dropped = screen_ranges(
+        table, "range", source, drop_invalid=drop_invalid,
+        anchor=anchor if anchor is not None else np.full(distance.size, NO_ANCHOR, dtype=object),
+        group=condition, true_distance=distance,
+    )
+    if not keep.any():
+        raise InputError("column 'range'", None, f"all {keep.size} ranges are invalid and were dropped", source)
+    result = RangeMeasurements.from_arrays(distance, measured, anchor, condition, source)
+    return RangeMeasurements(
+        result.true_distance[keep], result.range[keep], result.anchor[keep], result.condition[keep],
+        result.has_conditions, source, dropped,
+    )

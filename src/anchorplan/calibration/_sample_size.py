@@ -25,6 +25,7 @@ from scipy import stats
 from anchorplan._errors import InputError
 from anchorplan.calibration._calibrate import CalibrationResult
 from anchorplan.calibration._fit import ConditionFit, fit_condition
+from anchorplan.calibration._parameters import check_study_parameters
 from anchorplan.calibration._subsets import draw_subset
 
 POINT_LADDER = (3, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000)
@@ -195,14 +196,17 @@ def _values(fit: ConditionFit) -> dict[str, tuple[float, float]]:
 
 def _within(fit: ConditionFit, reference: ConditionFit, tolerance: float, bias_tolerance: float) -> dict[str, bool]:
     own = np.array([b.dof > 0 for b in reference.sigma_bins])
-    ratio = fit.sigma[own] / reference.sigma[own]
+    # A reference bin with σ = 0 (quantised ranges that never moved) gives 0/0 = NaN: not within.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = fit.sigma[own] / reference.sigma[own]
     span = np.asarray(reference.distance_span)
     bias_gap = np.abs(fit.bias_at(span) - reference.bias_at(span)).max()
     if reference.accuracy.value > 0:
         accuracy_ok = abs(fit.accuracy.value / reference.accuracy.value - 1.0) <= tolerance
     else:  # a reference without accuracy spread: any subset value is judged on the bias scale
         accuracy_ok = fit.accuracy.value <= bias_tolerance
-    pooled_ratio = _pooled_sigma(fit)[0] / _pooled_sigma(reference)[0]
+    reference_pooled = _pooled_sigma(reference)[0]  # > 0: calibrate_device refuses σ = 0 everywhere
+    pooled_ratio = _pooled_sigma(fit)[0] / reference_pooled if reference_pooled > 0 else float("nan")
     return {
         "sigma": bool(np.all(np.abs(ratio - 1.0) <= tolerance)),
         "sigma_pooled": bool(abs(pooled_ratio - 1.0) <= tolerance),
@@ -258,7 +262,17 @@ def sample_size_study(
     Returns
     -------
     SampleSizeStudy
+
+    Raises
+    ------
+    InputError
+        A parameter out of its limits (``calibration._parameters``); ``largest`` is named
+        ``max_samples``.
     """
+    check_study_parameters(
+        largest=largest, n_subsets=n_subsets, repeats_per_point=repeats_per_point, tolerance=tolerance,
+        bias_tolerance=bias_tolerance, coverage=coverage, seed=seed, outlier_threshold=outlier_threshold,
+    )
     if reference.subset is not None:
         raise ValueError("the reference must be a calibration on all the data, not on a subset")
     data, groups = reference.measurements, reference.groups

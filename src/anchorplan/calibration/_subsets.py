@@ -43,6 +43,9 @@ def draw_subset(
     n_points_total = sizes.size
     n_points = min(n_points_total, max(1, n_ranges // repeats_per_point))
     burst = max(repeats_per_point, n_ranges // n_points) if n_points == n_points_total else repeats_per_point
+    # No point holds more than sizes.max() ranges, so a longer burst only pads the index table
+    # (N = 10⁹ would allocate gigabytes); the draw and the rows chosen are the same.
+    burst = min(burst, int(sizes.max()))
     chosen = rng.choice(n_points_total, size=n_points, replace=False)
     room = np.maximum(sizes[chosen] - burst, 0)
     offset = np.floor(rng.random(n_points) * (room + 1)).astype(np.int64)

@@ -9,8 +9,9 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Optional
+from typing import Iterator, Optional
 
 import typer
 import yaml
@@ -18,6 +19,25 @@ from rich.table import Table
 
 from anchorplan._errors import InputError
 from anchorplan.frontends._app import app, console, reports_input_errors
+
+
+#: Parameter names of the calibration functions → the ``calibrate`` options that set them.
+CALIBRATE_OPTIONS = {
+    "bin_edges": "--bins", "confidence": "--confidence", "outlier_threshold": "--outlier-threshold",
+    "max_samples": "--max-samples", "repeats_per_point": "--repeats-per-point", "seed": "--seed",
+    "n_subsets": "--subsets", "tolerance": "--tolerance", "bias_tolerance": "--bias-tolerance",
+}
+
+
+@contextmanager
+def _named_as_options(options: dict[str, str]) -> Iterator[None]:
+    """Errors about a function parameter name the command-line option the user typed instead."""
+    try:
+        yield
+    except InputError as exc:
+        if exc.field in options and not exc.source:
+            raise InputError(options[exc.field], exc.value, exc.reason) from None
+        raise
 
 
 def _parse_bins(text: str | None) -> tuple[float, ...] | None:
@@ -110,20 +130,34 @@ def calibrate(
     bias_tolerance: float = typer.Option(0.02, "--bias-tolerance", help="Tolerance of the bias line in the sample-size study [m]."),
     confidence: float = typer.Option(0.95, "--confidence", help="Confidence level of every interval."),
     figures: bool = typer.Option(True, "--figures/--no-figures", help="Write PNG figures."),
+    drop_invalid: bool = typer.Option(
+        False, "--drop-invalid",
+        help="Drop invalid ranges (empty, NaN, ≤ 0, > 1000 m or > 2·true distance + 10 m) and report them per anchor, "
+        "instead of stopping at the first.",
+    ),
 ) -> None:
     """Fit a device model (bias, accuracy A, σ per bin, with intervals) to measured ranges."""
     from anchorplan.calibration import calibrate_device, read_range_measurements, sample_size_study
+    from anchorplan.calibration._parameters import check_fit_parameters, check_study_parameters
 
-    if not 0.0 < confidence < 1.0:
-        raise InputError("--confidence", confidence, "must be between 0 and 1")
-    if subsets < 1 or repeats_per_point < 1:
-        raise InputError("--subsets / --repeats-per-point", None, "must be ≥ 1")
+    # Every option is checked before the file is read: a typo must not cost a 150 000-row fit.
+    with _named_as_options(CALIBRATE_OPTIONS):
+        edges = _parse_bins(bins)
+        check_fit_parameters(
+            bin_edges=edges, confidence=confidence, outlier_threshold=outlier_threshold,
+            max_samples=max_samples, repeats_per_point=repeats_per_point, seed=seed,
+        )
+        check_study_parameters(
+            largest=max_samples, n_subsets=subsets, repeats_per_point=repeats_per_point, tolerance=tolerance,
+            bias_tolerance=bias_tolerance, seed=seed,
+        )
     _calibration_targets(out, figures, ranges)
-    data = read_range_measurements(ranges)
-    edges = _parse_bins(bins)
+    data = read_range_measurements(ranges, drop_invalid=drop_invalid)
+    if data.dropped is not None:
+        console.print(data.dropped.summary_line(), markup=False, highlight=False)
     device_name = name or out.stem
     common = dict(name=device_name, bin_edges=edges, confidence=confidence, outlier_threshold=outlier_threshold)
-    with console.status(f"fitting {len(data.true_distance):,} ranges"):
+    with console.status(f"fitting {len(data.true_distance):,} ranges"), _named_as_options(CALIBRATE_OPTIONS):
         reference = calibrate_device(data, **common)
         result = (
             calibrate_device(data, **common, max_samples=max_samples, repeats_per_point=repeats_per_point, seed=seed)
@@ -198,6 +232,11 @@ def validate(
     experiment: str = typer.Argument(..., help="Experiment YAML file, or a bundled experiment name (e.g. paper-static-validation)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Results folder (default: anchorplan-results/<experiment name>/)."),
     figures: bool = typer.Option(True, "--figures/--no-figures", help="Write PNG figures."),
+    drop_invalid: bool = typer.Option(
+        False, "--drop-invalid",
+        help="Drop invalid measured ranges (empty, NaN, ≤ 0, > 1000 m) and report them per anchor in the notes and "
+        "validation.json, instead of stopping at the first.",
+    ),
 ) -> None:
     """Compare a measured experiment with the simulator's prediction of it (paper Sec. IV)."""
     from anchorplan.validation import load_experiment, validate as run_validation, write_validation_files
@@ -209,7 +248,7 @@ def validate(
     inputs = referenced_files(source) if source.is_file() else []
     folder = out or Path("anchorplan-results") / loaded.name
     with console.status(f"solving the measured ranges and simulating '{loaded.name}'"):
-        result = run_validation(loaded)
+        result = run_validation(loaded, drop_invalid=drop_invalid)
     folder.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{folder.name}-"))
     try:
