@@ -147,7 +147,7 @@ def read_range_measurements(path: str | Path, *, drop_invalid: bool = False) -> 
     """
     source = str(path)
     table = read_table(path, REQUIRED_COLUMNS, OPTIONAL_COLUMNS)
-    distance = numeric_column(table, "true_distance", source, positive=True, maximum=MAX_PLAUSIBLE_RANGE)
+    distance = numeric_column(table, "true_distance", source, positive=True, limit=MAX_PLAUSIBLE_RANGE)
     anchor = text_column(table, "anchor", source) if "anchor" in table.columns else None
     condition = text_column(table, "condition", source) if "condition" in table.columns else None
     measured, keep, dropped = screen_ranges(

@@ -134,7 +134,7 @@ def numeric_column(
     source: str,
     *,
     positive: bool = False,
-    maximum: float | None = None,
+    limit: float | None = None,
 ) -> np.ndarray:
     """Column ``column`` as float64; the first bad row raises.
 
@@ -147,8 +147,8 @@ def numeric_column(
         File name for the error message.
     positive : bool
         Also refuse values ≤ 0 (ranges, distances).
-    maximum : float, optional
-        Also refuse values above this (same unit as the column).
+    limit : float, optional
+        Also refuse values with ``|value| > limit`` (same unit as the column).
 
     Returns
     -------
@@ -157,7 +157,7 @@ def numeric_column(
     Raises
     ------
     InputError
-        Field ``"row N, column 'c'"``: empty, not a number, NaN or infinite, ≤ 0 or above ``maximum``.
+        Field ``"row N, column 'c'"``: empty, not a number, NaN or infinite, ≤ 0 or beyond ``limit``.
     """
     text = table[column].to_numpy(dtype=str)
     values = pd.to_numeric(pd.Series(text), errors="coerce").to_numpy(dtype=float)
@@ -172,11 +172,11 @@ def numeric_column(
         if bad.any():
             i = int(np.argmax(bad))
             raise InputError(f"{row_label(i)}, column {column!r}", float(values[i]), "must be > 0", source)
-    if maximum is not None:
-        bad = values > maximum
+    if limit is not None:
+        bad = np.abs(values) > limit
         if bad.any():
             i = int(np.argmax(bad))
-            raise InputError(f"{row_label(i)}, column {column!r}", float(values[i]), f"must be ≤ {maximum:g}", source)
+            raise InputError(f"{row_label(i)}, column {column!r}", float(values[i]), f"must be within ±{limit:g}", source)
     return values
 
 

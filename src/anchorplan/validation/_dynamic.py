@@ -7,9 +7,11 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from anchorplan.calibration._invalid import DroppedRanges
 from anchorplan.statistics import error_summary
 from anchorplan.validation._epochs import group_epochs
 from anchorplan.validation._experiment import DynamicSetup, Experiment
+from anchorplan.validation._limits import check_size
 from anchorplan.validation._measured import read_timed_ranges, read_trajectory
 from anchorplan.validation._paths import PathComparison, compare_path, path_coordinates, path_members
 from anchorplan.validation._points import (
@@ -48,6 +50,8 @@ class DynamicValidation:
         Measured epochs outside the trajectory's time span (dropped).
     n_localizations : int
         Localizations of one run (route points and waypoint stops, shared ones once).
+    dropped : DroppedRanges or None
+        Invalid measured ranges left out (``drop_invalid``); None when not asked for.
     """
 
     waypoints: tuple[PointComparison, ...]
@@ -61,6 +65,7 @@ class DynamicValidation:
     path_grid: pd.DataFrame
     n_outside: int
     n_localizations: int
+    dropped: DroppedRanges | None = None
 
     def waypoints_table(self) -> pd.DataFrame:
         """The numbers behind Fig. 9: one row per waypoint."""
@@ -130,8 +135,11 @@ def _path_ends(dynamic: DynamicSetup, name: str, route: PlannedRoute | None, tru
     return truth[index[0]], truth[index[-1]]
 
 
-def validate_dynamic(experiment: Experiment, setup: SolverSetup) -> DynamicValidation:
-    """Solve the measured epochs, simulate the same run, compare paths and waypoints."""
+def validate_dynamic(experiment: Experiment, setup: SolverSetup, *, drop_invalid: bool = False) -> DynamicValidation:
+    """Solve the measured epochs, simulate the same run, compare paths and waypoints.
+
+    ``drop_invalid`` leaves invalid measured ranges out, counted (see ``calibration._invalid``).
+    """
     dynamic = experiment.dynamic
     assert dynamic is not None
     planar, k = experiment.planar, experiment.comparison.coverage_factor
@@ -139,10 +147,13 @@ def validate_dynamic(experiment: Experiment, setup: SolverSetup) -> DynamicValid
     n_anchors = len(experiment.anchors)
     route = None
     n_outside = 0
+    dropped = None
     if dynamic.measurements is not None:
         assert dynamic.trajectory is not None
         trajectory = read_trajectory(dynamic.trajectory)
-        epochs = group_epochs(read_timed_ranges(dynamic.measurements, list(experiment.anchors)), trajectory, n_anchors, dynamic.epoch_window)
+        timed = read_timed_ranges(dynamic.measurements, list(experiment.anchors), drop_invalid=drop_invalid)
+        dropped = timed.dropped
+        epochs = group_epochs(timed, trajectory, n_anchors, dynamic.epoch_window)
         time, truth, n_outside = epochs.time, epochs.truth.copy(), epochs.n_outside
         available = np.isfinite(epochs.ranges)
         measured_positions = solve_epochs(setup, epochs.ranges)
@@ -153,21 +164,27 @@ def validate_dynamic(experiment: Experiment, setup: SolverSetup) -> DynamicValid
         measured_positions = None
     if planar:
         truth[:, 2] = experiment.tag_height
+    # Waypoint stops: as many simulated localizations per stop as were measured, or the route's.
+    waypoint_members = _waypoint_members(dynamic, time, truth, planar) if route is None else {}
+    names = list(dynamic.waypoints)
+    if route is None:
+        repeats = np.array([max(1, int(waypoint_members[w].sum())) for w in names], dtype=int)
+    else:
+        assert dynamic.route is not None
+        repeats = np.full(len(names), dynamic.route.waypoint_repeats, dtype=int)
+    most = int(repeats.max()) if names else 0
+    check_size(
+        "simulation.bias_realisations", sim.bias_realisations, float(time.size) + float(len(names)) * sim.bias_realisations * most,
+        f"{time.size} epochs + {len(names)} waypoints × {sim.bias_realisations} realisations × {most} repeats",
+    )
     simulated_positions = simulate_epoch_positions(setup, experiment.device, truth, available, sim.bias_mode, stream_key(sim.seed, "epochs"))
     simulated_errors = position_errors(truth, simulated_positions, planar)
     measured_errors = None if measured_positions is None else position_errors(truth, measured_positions, planar)
 
     # Waypoints: measured epochs of the stop against B simulated stops of the same length.
-    waypoint_members = _waypoint_members(dynamic, time, truth, planar) if route is None else {}
-    names = list(dynamic.waypoints)
     positions = np.array([dynamic.waypoints[w].position for w in names], float).reshape(-1, 3)
     if planar and names:
         positions[:, 2] = experiment.tag_height
-    if route is None:  # as many simulated localizations per stop as were measured
-        repeats = np.array([max(1, int(waypoint_members[w].sum())) for w in names], dtype=int)
-    else:
-        assert dynamic.route is not None
-        repeats = np.full(len(names), dynamic.route.waypoint_repeats, dtype=int)
     waypoints: tuple[PointComparison, ...] = ()
     if names:
         stops = simulate_point_errors(setup, experiment.device, positions, repeats, sim.bias_realisations, sim.bias_mode, stream_key(sim.seed, "points"))
@@ -244,4 +261,5 @@ def validate_dynamic(experiment: Experiment, setup: SolverSetup) -> DynamicValid
         path_grid=pd.concat(grid_frames, ignore_index=True) if grid_frames else pd.DataFrame(),
         n_outside=n_outside,
         n_localizations=int(route.n_localizations if route is not None else time.size),
+        dropped=dropped,
     )

@@ -23,6 +23,17 @@ from pydantic import (
 )
 
 from anchorplan.models._device import DeviceModel
+from anchorplan.validation._numbers import (
+    MAX_COORDINATE,
+    MAX_REALISATIONS,
+    MAX_REPEATS,
+    MAX_SEED,
+    Coordinate,
+    Count,
+    Flag,
+    PositiveReal,
+    Real,
+)
 
 
 def _as_xyz(value: Any) -> Any:
@@ -32,8 +43,23 @@ def _as_xyz(value: Any) -> Any:
     return value
 
 
-Position = Annotated[tuple[float, float, float], BeforeValidator(_as_xyz)]
-PositiveSeconds = Annotated[float, Field(gt=0.0)]
+Position = Annotated[tuple[Coordinate, Coordinate, Coordinate], BeforeValidator(_as_xyz)]
+"""(x, y, z) [m], each finite with |value| ≤ MAX_COORDINATE."""
+PositiveSeconds = PositiveReal
+
+
+def _string_ids(value: Any, what: str) -> Any:
+    """Ids as strings (YAML reads ``1:`` as a number); two keys that read the same are refused."""
+    if not isinstance(value, dict):
+        return value
+    out: dict[str, Any] = {}
+    original: dict[str, Any] = {}
+    for key, item in value.items():
+        name = str(key)
+        if name in out:
+            raise ValueError(f"{what} ids {original[name]!r} and {key!r} are both {name!r}; give each a distinct id")
+        out[name], original[name] = item, key
+    return out
 
 
 class _Frozen(BaseModel):
@@ -51,8 +77,8 @@ def _resolve_file(value: str | None, info: ValidationInfo) -> str | None:
 class Box(_Frozen):
     """An axis-aligned box: the solver's search domain."""
 
-    minimum: Position = Field(description="Corner with the smallest x, y, z [m].")
-    maximum: Position = Field(description="Corner with the largest x, y, z [m].")
+    minimum: Position = Field(description=f"Corner with the smallest x, y, z [m], each |value| ≤ {MAX_COORDINATE:g}.")
+    maximum: Position = Field(description=f"Corner with the largest x, y, z [m], each |value| ≤ {MAX_COORDINATE:g}.")
 
     @model_validator(mode="after")
     def _ordered(self) -> "Box":
@@ -64,31 +90,32 @@ class Box(_Frozen):
 class SimulationSettings(_Frozen):
     """How the simulated side is drawn."""
 
-    repeats: int = Field(
-        default=100, ge=1,
-        description="Simulated localizations per static point or waypoint when no measurement gives the count [-].",
+    repeats: Count = Field(
+        default=100, ge=1, le=MAX_REPEATS,
+        description="Simulated localizations per static point or waypoint when no measurement gives the count [-], "
+        f"1 … {MAX_REPEATS}.",
     )
     bias_mode: Literal["per-pair", "per-measurement"] = Field(
         default="per-pair",
         description="Accuracy draw once per anchor–tag pair (shared by the repeats at a point) or per measurement.",
     )
-    bias_realisations: int = Field(
-        default=30, ge=1,
-        description="Independent draws of the per-pair accuracy term at each static point or waypoint [-]. "
+    bias_realisations: Count = Field(
+        default=30, ge=1, le=MAX_REALISATIONS,
+        description=f"Independent draws of the per-pair accuracy term at each static point or waypoint [-], 1 … {MAX_REALISATIONS}. "
         "The simulated uncertainty of a point's mean error is k times the spread of the realisation "
         "means; with 1 it is the paper's k·s/√n of one simulated experiment.",
     )
-    seed: int = Field(default=0, ge=0, description="Seed of the simulated ranges [-].")
+    seed: Count = Field(default=0, ge=0, le=MAX_SEED, description="Seed of the simulated ranges [-], 0 … 2⁶⁴ − 1.")
 
 
 class Comparison(_Frozen):
     """How measured and simulated results are compared."""
 
-    coverage_factor: float = Field(
+    coverage_factor: Real = Field(
         default=3.0, gt=0.0,
         description="k of the expanded uncertainties of mean errors [-]; the paper's 3 is ≈ 99.7 %.",
     )
-    path_confidence: float = Field(
+    path_confidence: Real = Field(
         default=0.95, gt=0.0, lt=1.0, description="Confidence level of the path line-fit bands [-]; the paper's 95 %."
     )
 
@@ -96,11 +123,11 @@ class Comparison(_Frozen):
 class Waypoint(_Frozen):
     """A place where the tag stood still during a dynamic run."""
 
-    x: float = Field(description="x [m].")
-    y: float = Field(description="y [m].")
-    z: float = Field(description="z [m] (replaced by tag_height in a planar experiment).")
-    start_time: float | None = Field(default=None, description="Start of the stop [s], on the measurements' clock.")
-    end_time: float | None = Field(default=None, description="End of the stop [s]; with start_time, picks the epochs.")
+    x: Coordinate = Field(description=f"x [m], |x| ≤ {MAX_COORDINATE:g}.")
+    y: Coordinate = Field(description=f"y [m], |y| ≤ {MAX_COORDINATE:g}.")
+    z: Coordinate = Field(description=f"z [m], |z| ≤ {MAX_COORDINATE:g} (replaced by tag_height in a planar experiment).")
+    start_time: Real | None = Field(default=None, description="Start of the stop [s], on the measurements' clock; finite.")
+    end_time: Real | None = Field(default=None, description="End of the stop [s]; with start_time, picks the epochs; finite.")
 
     @model_validator(mode="before")
     @classmethod
@@ -130,24 +157,28 @@ class PathSegment(_Frozen):
 
     start: str | Position = Field(alias="from", description="Start: a waypoint id or a position [m].")
     end: str | Position = Field(alias="to", description="End: a waypoint id or a position [m].")
-    start_time: float | None = Field(default=None, description="Only epochs from this time [s].")
-    end_time: float | None = Field(default=None, description="Only epochs up to this time [s].")
+    start_time: Real | None = Field(default=None, description="Only epochs from this time [s]; finite.")
+    end_time: Real | None = Field(default=None, description="Only epochs up to this time [s]; finite.")
 
 
 class Route(_Frozen):
     """A planned route through the waypoints, for a prediction without measurements."""
 
-    speed: float = Field(default=0.5, gt=0.0, description="Tag speed along the paths [m/s].")
-    sample_interval: PositiveSeconds = Field(default=0.1, description="Time between localizations [s].")
-    waypoint_repeats: int = Field(default=100, ge=1, description="Localizations while standing at each waypoint [-].")
+    speed: PositiveReal = Field(default=0.5, description="Tag speed along the paths [m/s], finite, > 0.")
+    sample_interval: PositiveSeconds = Field(default=0.1, description="Time between localizations [s], finite, > 0.")
+    waypoint_repeats: Count = Field(
+        default=100, ge=1, le=MAX_REPEATS, description=f"Localizations while standing at each waypoint [-], 1 … {MAX_REPEATS}."
+    )
     order: tuple[str, ...] | None = Field(default=None, description="Waypoint ids in route order; default: file order.")
-    closed: bool = Field(default=True, description="Return from the last waypoint to the first.")
+    closed: Flag = Field(default=True, description="Return from the last waypoint to the first.")
 
 
 class StaticSetup(_Frozen):
     """Static experiment: ranges measured with the tag at known points (paper Sec. IV-C-1)."""
 
-    points: dict[str, Position] = Field(min_length=1, description="Tag points: id → (x, y, z) [m].")
+    points: dict[str, Position] = Field(
+        min_length=1, description=f"Tag points: id → (x, y, z) [m], each |value| ≤ {MAX_COORDINATE:g}."
+    )
     measurements: str | None = Field(
         default=None,
         description="CSV with columns point, anchor, range [m] and optionally sample (groups one epoch); "
@@ -158,8 +189,8 @@ class StaticSetup(_Frozen):
 
     @field_validator("points", mode="before")
     @classmethod
-    def _string_ids(cls, value: Any) -> Any:
-        return {str(k): v for k, v in value.items()} if isinstance(value, dict) else value
+    def _point_ids(cls, value: Any) -> Any:
+        return _string_ids(value, "point")
 
 
 class DynamicSetup(_Frozen):
@@ -169,16 +200,16 @@ class DynamicSetup(_Frozen):
     measurements: str | None = Field(default=None, description="Ranges CSV: time [s], anchor, range [m].")
     epoch_window: PositiveSeconds = Field(
         default=0.05,
-        description="Longest time spanned by the ranges of one epoch [s] (see the epoch rule in the docs).",
+        description="Longest time spanned by the ranges of one epoch [s], finite, > 0 (see the epoch rule in the docs).",
     )
     waypoints: dict[str, Waypoint] = Field(default_factory=dict, description="Waypoints: id → position [m] and stop times [s].")
-    waypoint_radius: float = Field(
-        default=0.25, gt=0.0,
+    waypoint_radius: PositiveReal = Field(
+        default=0.25,
         description="Without stop times, epochs whose true position is within this distance of the waypoint belong to it [m].",
     )
     paths: dict[str, PathSegment] = Field(default_factory=dict, description="Straight path segments: id → from, to.")
-    corridor: float = Field(
-        default=1.0, gt=0.0, description="Epochs farther than this from a path's line (true position) are not on it [m]."
+    corridor: PositiveReal = Field(
+        default=1.0, description="Epochs farther than this from a path's line (true position) are not on it [m]."
     )
     route: Route | None = Field(default=None, description="Planned route for a prediction without measurement files.")
 
@@ -186,8 +217,8 @@ class DynamicSetup(_Frozen):
 
     @field_validator("waypoints", "paths", mode="before")
     @classmethod
-    def _string_ids(cls, value: Any) -> Any:
-        return {str(k): v for k, v in value.items()} if isinstance(value, dict) else value
+    def _ids(cls, value: Any, info: ValidationInfo) -> Any:
+        return _string_ids(value, "waypoint" if info.field_name == "waypoints" else "path")
 
     @model_validator(mode="after")
     def _consistent(self) -> "DynamicSetup":
@@ -223,7 +254,9 @@ class Experiment(_Frozen):
 
     name: str = Field(default="experiment", description="Short name, used in reports.")
     description: str = Field(default="", description="Free text: where, when, what was measured.")
-    anchors: dict[str, Position] = Field(min_length=3, description="Anchors: id → (x, y, z) [m].")
+    anchors: dict[str, Position] = Field(
+        min_length=3, description=f"Anchors: id → (x, y, z) [m], each |value| ≤ {MAX_COORDINATE:g}; ids distinct."
+    )
     device: DeviceModel = Field(
         description="Device model: a preset name, {file: path, condition: name}, or the fields of a device file."
     )
@@ -231,8 +264,9 @@ class Experiment(_Frozen):
     start: Literal["linear", "centroid"] = Field(default="linear", description="Solver start point method.")
     solver_options: dict[str, Any] = Field(default_factory=dict, description="Options passed to the solver (e.g. multistart).")
     domain: Box | None = Field(default=None, description="Search box of the solver [m]; none: unbounded.")
-    tag_height: float | None = Field(
-        default=None, description="Known, fixed tag height [m]: the experiment is planar, solved and scored in 2-D."
+    tag_height: Coordinate | None = Field(
+        default=None,
+        description=f"Known, fixed tag height [m], |value| ≤ {MAX_COORDINATE:g}: the experiment is planar, solved and scored in 2-D.",
     )
     simulation: SimulationSettings = Field(default_factory=SimulationSettings, description="The simulated side.")
     comparison: Comparison = Field(default_factory=Comparison, description="Compatibility settings.")
@@ -241,8 +275,8 @@ class Experiment(_Frozen):
 
     @field_validator("anchors", mode="before")
     @classmethod
-    def _string_ids(cls, value: Any) -> Any:
-        return {str(k): v for k, v in value.items()} if isinstance(value, dict) else value
+    def _anchor_ids(cls, value: Any) -> Any:
+        return _string_ids(value, "anchor")
 
     @field_validator("device", mode="before")
     @classmethod

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from anchorplan.validation._experiment import DynamicSetup
+from anchorplan.validation._limits import check_size
 
 
 @dataclass(frozen=True)
@@ -52,10 +53,18 @@ def plan_route(dynamic: DynamicSetup, tag_height: float | None) -> PlannedRoute:
         corners[:, 2] = tag_height
     spacing = route.speed * route.sample_interval
     stop = route.waypoint_repeats * route.sample_interval
+    lengths = [float(np.linalg.norm(corners[i + 1] - corners[i])) for i in range(len(order) - 1)]
+    with np.errstate(over="ignore", divide="ignore"):
+        # Counted in floats: an absurd count must not reach int() or linspace.
+        planned = float(np.maximum(np.round(np.asarray(lengths) / spacing), 2.0).sum())
+    check_size(
+        "dynamic.route.sample_interval", route.sample_interval, planned,
+        f"{sum(lengths):.6g} m of route at {route.speed:g} m/s every {route.sample_interval:g} s",
+    )
     pieces, times, legs = [], [], []
     clock, count = 0.0, 0
     for i in range(len(order) - 1):
-        length = float(np.linalg.norm(corners[i + 1] - corners[i]))
+        length = lengths[i]
         n = max(2, int(round(length / spacing)))
         fraction = np.linspace(0.0, 1.0, n)
         points = corners[i] + fraction[:, None] * (corners[i + 1] - corners[i])

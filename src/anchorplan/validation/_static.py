@@ -7,7 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from anchorplan.calibration._invalid import DroppedRanges
 from anchorplan.validation._experiment import Experiment
+from anchorplan.validation._limits import check_size
 from anchorplan.validation._measured import StaticEpochs, read_static_measurements
 from anchorplan.validation._points import (
     ErrorStatistics,
@@ -36,12 +38,15 @@ class StaticValidation:
     localizations : pandas.DataFrame
         One row per localization: source, point, epoch (measured) or realisation/repeat
         (simulated), estimated x, y, z [m] (measured only), error [m].
+    dropped : DroppedRanges or None
+        Invalid measured ranges left out (``drop_invalid``); None when not asked for.
     """
 
     points: tuple[PointComparison, ...]
     measured: ErrorStatistics | None
     simulated: ErrorStatistics
     localizations: pd.DataFrame
+    dropped: DroppedRanges | None = None
 
     def points_table(self) -> pd.DataFrame:
         """The numbers behind Fig. 6: one row per point."""
@@ -56,8 +61,11 @@ def _true_points(experiment: Experiment) -> np.ndarray:
     return points
 
 
-def validate_static(experiment: Experiment, setup: SolverSetup) -> StaticValidation:
-    """Solve the measured epochs, simulate the same points, compare point by point."""
+def validate_static(experiment: Experiment, setup: SolverSetup, *, drop_invalid: bool = False) -> StaticValidation:
+    """Solve the measured epochs, simulate the same points, compare point by point.
+
+    ``drop_invalid`` leaves invalid measured ranges out, counted (see ``calibration._invalid``).
+    """
     static = experiment.static
     assert static is not None
     names = list(static.points)
@@ -67,8 +75,10 @@ def validate_static(experiment: Experiment, setup: SolverSetup) -> StaticValidat
     epochs: StaticEpochs | None = None
     measured_errors: list[np.ndarray] | None = None
     frames = []
+    dropped = None
     if static.measurements is not None:
-        epochs = read_static_measurements(static.measurements, names, list(experiment.anchors))
+        epochs = read_static_measurements(static.measurements, names, list(experiment.anchors), drop_invalid=drop_invalid)
+        dropped = epochs.dropped
         estimates = solve_epochs(setup, epochs.ranges)
         errors = position_errors(truth[epochs.point_index], estimates, experiment.planar)
         measured_errors = [errors[epochs.point_index == i] for i in range(len(names))]
@@ -83,6 +93,13 @@ def validate_static(experiment: Experiment, setup: SolverSetup) -> StaticValidat
         }))
     else:
         repeats = np.full(len(names), sim.repeats)
+    most = int(repeats.max())
+    knob = ("simulation.bias_realisations", sim.bias_realisations) if epochs is not None else ("simulation.repeats", sim.repeats)
+    check_size(
+        *knob, float(len(names)) * sim.bias_realisations * most,
+        f"{len(names)} points × {sim.bias_realisations} realisations × {most} repeats"
+        + (" (the most measured epochs at a point)" if epochs is not None else ""),
+    )
     simulated_errors = simulate_point_errors(
         setup, experiment.device, truth, repeats, sim.bias_realisations, sim.bias_mode, stream_key(sim.seed, "points")
     )
@@ -108,4 +125,4 @@ def validate_static(experiment: Experiment, setup: SolverSetup) -> StaticValidat
     # Every realisation holds the same localizations, so (B, n_total) is rectangular.
     per_realisation = np.swapaxes(simulated_errors, 0, 1)[np.swapaxes(used, 0, 1)].reshape(sim.bias_realisations, -1)
     simulated_overall = simulated_statistics(per_realisation, k)
-    return StaticValidation(comparisons, measured_overall, simulated_overall, localizations)
+    return StaticValidation(comparisons, measured_overall, simulated_overall, localizations, dropped)

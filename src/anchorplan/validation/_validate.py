@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from anchorplan._errors import InputError
+from anchorplan.calibration._invalid import DroppedRanges
 from anchorplan.positioning import resolve_solver
 from anchorplan.validation._dynamic import DynamicValidation, validate_dynamic
 from anchorplan.validation._experiment import Experiment
@@ -56,13 +57,19 @@ class ValidationResult:
     static : StaticValidation or None
     dynamic : DynamicValidation or None
     notes : list of str
-        What the reader must know (prediction only, dropped epochs, planar solve).
+        What the reader must know (prediction only, dropped epochs or ranges, planar solve).
     """
 
     experiment: Experiment
     static: StaticValidation | None
     dynamic: DynamicValidation | None
     notes: list[str] = field(default_factory=list)
+
+    @property
+    def dropped(self) -> DroppedRanges | None:
+        """Invalid measured ranges left out (``drop_invalid``); None when not asked for."""
+        part = self.static or self.dynamic
+        return None if part is None else part.dropped
 
     @property
     def is_prediction(self) -> bool:
@@ -118,6 +125,8 @@ class ValidationResult:
             "simulation": experiment.simulation.model_dump(),
             "notes": list(self.notes),
         }
+        if self.dropped is not None:
+            out["invalid_ranges"] = self.dropped.as_dict()
         if self.static is not None:
             out["static"] = {
                 "points": [p.as_dict() for p in self.static.points],
@@ -161,13 +170,17 @@ def solver_setup(experiment: Experiment) -> SolverSetup:
     )
 
 
-def validate(experiment: Experiment | str | Path) -> ValidationResult:
+def validate(experiment: Experiment | str | Path, *, drop_invalid: bool = False) -> ValidationResult:
     """Compare an experiment's measured localizations with the simulated ones.
 
     Parameters
     ----------
     experiment : Experiment, str or Path
         A loaded experiment, an experiment file, or a bundled name.
+    drop_invalid : bool
+        Leave invalid measured ranges out (not a number, ≤ 0, beyond the plausible span; see
+        ``calibration._invalid``), counted per anchor and reason in the notes and in
+        ``summary()["invalid_ranges"]``, instead of stopping at the first.
 
     Returns
     -------
@@ -189,8 +202,11 @@ def validate(experiment: Experiment | str | Path) -> ValidationResult:
             f"planar: the tag height is fixed at {experiment.tag_height} m; positions are solved over x, y "
             f"(start from {experiment.solver}, then planar least squares) and errors are horizontal"
         )
-    static = validate_static(experiment, setup) if experiment.static is not None else None
-    dynamic = validate_dynamic(experiment, setup) if experiment.dynamic is not None else None
+    static = validate_static(experiment, setup, drop_invalid=drop_invalid) if experiment.static is not None else None
+    dynamic = validate_dynamic(experiment, setup, drop_invalid=drop_invalid) if experiment.dynamic is not None else None
+    dropped = (static or dynamic).dropped
+    if dropped is not None:
+        notes.append(dropped.summary_line())
     if dynamic is not None and dynamic.n_outside:
         notes.append(f"{dynamic.n_outside} epochs fall outside the trajectory's time span and were dropped")
     for label, stats in (("measured", (static or dynamic).measured), ("simulated", (static or dynamic).simulated)):
