@@ -248,7 +248,12 @@ def validate(
     inputs = referenced_files(source) if source.is_file() else []
     folder = out or Path("anchorplan-results") / loaded.name
     with console.status(f"solving the measured ranges and simulating '{loaded.name}'"):
-        result = run_validation(loaded, drop_invalid=drop_invalid)
+        try:
+            result = run_validation(loaded, drop_invalid=drop_invalid)
+        except InputError as exc:  # size limits and solver names: say which file they are about
+            if exc.source or not source.is_file():
+                raise
+            raise InputError(exc.field, exc.value, exc.reason, str(source)) from None
     folder.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{folder.name}-"))
     try:
