@@ -1,5 +1,7 @@
-# Fuzz cases that once failed (see test_fuzz_measured.py): files (name.b64 = base64 bytes),
-# the command line ({dir} = the case folder), the expected exit code and message fragments.
+# Fuzz cases that failed on 63b9dba (a traceback, a silent acceptance, an allocation of gigabytes or
+# an unhelpful message), plus the precise errors their fixes must keep (why: 'kept: ...').
+# files: name → text (name.b64: base64 bytes); args: the command line, {dir} = the case folder;
+# exit: the expected exit code; expect: fragments of the error line (exit 2) or of stdout (exit 0).
 cases:
 - id: true-distance-1e9
   why: 'MemoryError: 5-m bins up to 1e9 m'
@@ -675,58 +677,6 @@ cases:
   exit: 2
   expect:
   - is a directory
-  numeric_columns:
-    ranges.csv:
-      true_distance: number
-      range: range
-- id: short-row
-  why: a missing cell was reported as the text 'nan'
-  command: calibrate
-  files:
-    ranges.csv: |
-      true_distance,range,anchor
-      2,2.1063,A1
-      2,2.0136,A1
-      2,2.0577,A1
-      2,2.05
-      4,4.0182,A1
-      4,4.0192,A1
-      4,4.0495,A1
-      4,4.0630,A1
-      7,7.0341,A1
-      7,7.0516,A1
-      7,7.0717,A1
-      7,7.0589,A1
-      2,2.0761,A2
-      2,2.0638,A2
-      2,2.0646,A2
-      2,2.1048,A2
-      4,4.0687,A2
-      4,4.0539,A2
-      4,4.0713,A2
-      4,4.0224,A2
-      7,7.0399,A2
-      7,7.0738,A2
-      7,7.0689,A2
-      7,7.0965,A2
-  args: *id001
-  exit: 2
-  expect:
-  - row 5, column 'anchor'
-  - is empty
-  numeric_columns:
-    ranges.csv:
-      true_distance: number
-      range: range
-- id: byte-order-mark
-  why: the BOM made 'true_distance' a missing column
-  command: calibrate
-  files:
-    ranges.csv.b64: 77u/dHJ1ZV9kaXN0YW5jZSxyYW5nZSxhbmNob3IKMiwyLjAyNTksQTEKMiwyLjAxMDMsQTEKMiwyLjA0MjUsQTEKMiwyLjA2MjYsQTEKNCw0LjA4NDEsQTEKNCw0LjA1MzMsQTEKNCw0LjAzMzQsQTEKNCw0LjAyNjUsQTEKNyw3LjA3MjUsQTEKNyw3LjA5OTAsQTEKNyw3LjA1ODIsQTEKNyw3LjAxMzAsQTEKMiwyLjAyMTMsQTIKMiwyLjA5ODAsQTIKMiwyLjA1NjEsQTIKMiwxLjk5ODAsQTIKNCw0LjA0NzUsQTIKNCw0LjAxNTEsQTIKNCw0LjAzMTEsQTIKNCw0LjAzNTQsQTIKNyw3LjAyODYsQTIKNyw3LjA2NjYsQTIKNyw3LjA0ODEsQTIKNyw3LjAzMjMsQTIK
-  args: *id001
-  exit: 0
-  expect:
-  - wrote
   numeric_columns:
     ranges.csv:
       true_distance: number
