@@ -86,8 +86,8 @@ def timed(function, *args, **kwargs):
 def screen_throughput(n_placements: int, n_baseline: int, tags, candidates) -> None:
     rng = np.random.default_rng(2024)
     grid_sets = candidates[np.array([rng.choice(len(candidates), 8, replace=False) for _ in range(n_placements)])]
-    wall_sets = rng.uniform([0, 0, 0.3], [15, 15, 2.9], size=(n_placements, 8, 3))
-    side = rng.integers(0, 4, size=(n_placements, 8))
+    wall_sets = rng.uniform([0, 0, 0.3], [15, 15, 2.9], size=(n_baseline, 8, 3))
+    side = rng.integers(0, 4, size=(n_baseline, 8))
     wall_sets[..., 0] = np.where(side == 0, 0.0, np.where(side == 1, 15.0, wall_sets[..., 0]))
     wall_sets[..., 1] = np.where(side == 2, 0.0, np.where(side == 3, 15.0, wall_sets[..., 1]))
     screen_placements(grid_sets[:100], tags, DEVICE, REPEATS, thresholds=[0.3])  # compile / load cache
@@ -99,13 +99,14 @@ def screen_throughput(n_placements: int, n_baseline: int, tags, candidates) -> N
     baseline, wall, cpu = timed(numpy_screen, grid_sets[:n_baseline], tags, DEVICE, REPEATS)
     numpy_rate, numpy_cpu_rate = n_baseline / wall, n_baseline / cpu
     print(f"{'plain numpy, same formula':46s} {numpy_rate:13,.0f} {numpy_cpu_rate:11,.0f} {1:8.0f}")
-    for label, sets, thresholds in (
-        ("screen, grid candidates, mean error", grid_sets, None),
-        ("screen, grid candidates, + F(0.3), F(0.6)", grid_sets, [0.3, 0.6]),
-        ("screen, every anchor distinct, mean error", wall_sets, None),
+    for label, sets, thresholds, runs in (
+        ("screen, grid candidates, mean error", grid_sets, None, 3),
+        ("screen, grid candidates, + F(0.3), F(0.6)", grid_sets, [0.3, 0.6], 3),
+        # Distinct anchors: each placement computes its own 1 728 pair terms in numpy.
+        ("screen, every anchor distinct, mean error", wall_sets[:n_baseline], None, 1),
     ):
         best = None
-        for _ in range(3):
+        for _ in range(runs):
             result, wall, cpu = timed(screen_placements, sets, tags, DEVICE, REPEATS, thresholds=thresholds)
             if best is None or wall < best[0]:
                 best = (wall, cpu)

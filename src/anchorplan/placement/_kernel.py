@@ -43,19 +43,16 @@ def chi3_table() -> np.ndarray:
 
 @njit(cache=True, inline="always")
 def _chi3_cdf(x, table):
-    # Cubic Hermite interpolation with exact slopes (error < 1e-12): arithmetic and a gather,
-    # where erf and exp would be scalar library calls.
-    if x >= CDF_END:
-        return 1.0
-    if x <= 0.0:
-        return 0.0
+    # Cubic Hermite interpolation with exact slopes (error < 1e-11), branch-free so that loops
+    # over tag points vectorise (gathers), where erf and exp would be scalar library calls.
+    # Past the table's end F_χ₃ is 1 to double precision, as is its last node.
     n_cells = table.shape[1] - 1
-    h = CDF_END / n_cells
-    s = x / h
+    s = min(max(x, 0.0), CDF_END) * (n_cells / CDF_END)
     i = min(int(s), n_cells - 1)
     u = s - i
     u2 = u * u
     u3 = u2 * u
+    h = CDF_END / n_cells
     return ((2.0 * u3 - 3.0 * u2 + 1.0) * table[1, i] + (u3 - 2.0 * u2 + u) * h * table[2, i]
             + (3.0 * u2 - 2.0 * u3) * table[1, i + 1] + (u3 - u2) * h * table[2, i + 1])
 
@@ -157,6 +154,7 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
     cov = np.empty((6, TILE))
     det = np.empty(TILE)
     tm = np.empty(TILE)
+    inv_s = np.empty(TILE)
     tf = np.empty((n_th, TILE))
     for t0 in range(0, n_t, TILE):
         nt = min(TILE, n_t - t0)
@@ -222,9 +220,11 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
                         xx, yy, zz, xy, xz, yz = x * x, y * y, z * z, 2.0 * x * y, 2.0 * x * z, 2.0 * y * z
                         for t in range(nt):
                             q = cov[0, t] * xx + cov[1, t] * yy + cov[2, t] * zz + cov[3, t] * xy + cov[4, t] * xz + cov[5, t] * yz
-                            inv_s = 1.0 / math.sqrt(q)
-                            for j in range(n_th):
-                                tf[j, t] += w * _chi3_cdf(thresholds[j] * inv_s, table)
+                            inv_s[t] = 1.0 / math.sqrt(q)
+                        for j in range(n_th):
+                            level = thresholds[j]
+                            for t in range(nt):
+                                tf[j, t] += w * _chi3_cdf(level * inv_s[t], table)
             else:
                 for t in range(nt):
                     _biased_tag(cov[:, t], acc[6, t], acc[7, t], acc[8, t], dirs, dirs_w, radii, radii_w,
