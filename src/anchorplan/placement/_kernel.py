@@ -19,7 +19,8 @@ PAIR_FIELDS = 9
 #: F_χ₃ table: cells on [0, CDF_END]; 1 − F_χ₃(9) < 1e-17, so the table ends there.
 CDF_CELLS = 2048
 CDF_END = 9.0
-#: Placements per block, tag points per tile.
+#: Most placements per block (small batches use smaller blocks to keep every thread busy),
+#: tag points per tile.
 BLOCK = 64
 TILE = 48
 
@@ -295,7 +296,7 @@ def _biased_tag(c, g0, g1, g2, dirs, dirs_w, radii, radii_w, thresholds, table, 
 @njit(parallel=True, cache=True)
 def screen_kernel(terms, points, on_counts, index_sets, tags, delta, ill_trace, tolerance,
                   half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w, radii, radii_w, thresholds,
-                  has_bias, table, per_tag):
+                  has_bias, table, per_tag, block):
     """Screen statistics of each index set (see :func:`anchorplan.placement._screen.screen_indexed`)."""
     n_p = index_sets.shape[0]
     n_t = tags.shape[0]
@@ -307,9 +308,9 @@ def screen_kernel(terms, points, on_counts, index_sets, tags, delta, ill_trace, 
     coplanar = np.empty(n_p, np.bool_)
     planarity = np.empty(n_p)
     tag_mean = np.empty((n_p if per_tag else 0, n_t))
-    n_blocks = (n_p + BLOCK - 1) // BLOCK
+    n_blocks = (n_p + block - 1) // block
     for blk in prange(n_blocks):
-        _screen_block(terms, points, on_counts, index_sets, blk * BLOCK, min(n_p, (blk + 1) * BLOCK), tags,
+        _screen_block(terms, points, on_counts, index_sets, blk * block, min(n_p, (blk + 1) * block), tags,
                       delta, ill_trace, tolerance, half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w,
                       radii, radii_w, thresholds, has_bias, table, mean, frac, logdet, n_ill, n_on,
                       coplanar, planarity, tag_mean, per_tag)

@@ -42,7 +42,7 @@ import numpy as np
 
 from anchorplan._errors import InputError
 from anchorplan.models._device import DeviceModel
-from anchorplan.placement._kernel import PAIR_FIELDS, chi3_table, screen_kernel
+from anchorplan.placement._kernel import BLOCK, PAIR_FIELDS, chi3_table, screen_kernel
 from anchorplan.placement._rules import (
     DEFAULT_FRACTION_ORDER,
     DEFAULT_RADIAL_NODES,
@@ -198,10 +198,17 @@ def screen_indexed(pairs: PairTerms, index_sets: np.ndarray, setup: ScreenSetup,
         pairs.terms, pairs.positions, pairs.on_anchor, np.ascontiguousarray(index_sets, dtype=np.int64),
         setup.tag_positions, setup.delta, 0.5 * setup.prior_std**2, setup.coplanar_tolerance,
         half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w, radii, radii_w, setup.thresholds,
-        setup.has_bias, chi3_table(), per_tag,
+        setup.has_bias, chi3_table(), per_tag, _block_size(len(index_sets)),
     )
     return ScreenResult(mean, frac, setup.thresholds, logdet, n_ill, n_on, coplanar, planarity,
                         setup.prior_std, tag_mean if per_tag else None)
+
+
+def _block_size(n_placements: int) -> int:
+    """Placements per kernel block: up to BLOCK, at least eight blocks per thread when possible."""
+    from numba import get_num_threads
+
+    return int(min(BLOCK, max(1, n_placements // (8 * get_num_threads()))))
 
 
 def make_setup(tag_positions: np.ndarray, device: DeviceModel, n_repeats: int, bias_mode: str,

@@ -97,7 +97,8 @@ class _Problem:
         self.c = constraints
         self.objective = objective
         self.threshold = threshold
-        self.seen: dict[tuple[int, ...], float] = {}
+        self._sets: list[np.ndarray] = []
+        self._keys: list[np.ndarray] = []
         self.n_evaluated = 0
 
     def keys(self, sets: np.ndarray) -> np.ndarray:
@@ -107,8 +108,8 @@ class _Problem:
         keys = objective_keys(screen_indexed(self.pairs, sets, self.setup), self.objective, self.threshold)
         self.n_evaluated += len(sets)
         if sets.shape[1] == self.c.n_anchors:
-            for row, key in zip(np.sort(sets, axis=1).tolist(), keys.tolist()):
-                self.seen[tuple(row)] = key
+            self._sets.append(np.sort(sets, axis=1))
+            self._keys.append(keys)
         return keys
 
     def greedy_log_det(self) -> list[int] | None:
@@ -161,28 +162,34 @@ class _Problem:
         return chosen
 
     def swap(self, chosen: list[int]) -> tuple[list[int], float]:
-        """Best-improvement exchange local search to a 1-swap local optimum."""
+        """Exchange local search to a 1-swap local optimum.
+
+        Cyclic over the chosen anchors (as RELOCATE's coordinate descent): each in turn is
+        replaced by the best feasible candidate if that improves the key; it stops after a
+        full cycle without a move, where no single swap improves.
+        """
         current = list(chosen)
         key = float(self.keys(np.array([current], dtype=np.int64))[0])
-        movable = range(len(self.c.fixed), len(current))
-        while True:
-            blocks = []
-            for i in movable:
-                rest = current[:i] + current[i + 1:]
-                options = np.flatnonzero(self.c.allowed(rest))
-                options = options[options != current[i]]
-                if len(options):
-                    sets = np.tile(np.asarray(current, dtype=np.int64), (len(options), 1))
-                    sets[:, i] = options
-                    blocks.append(sets)
-            if not blocks:
-                return current, key
-            sets = np.concatenate(blocks)
+        movable = list(range(len(self.c.fixed), len(current)))
+        unmoved = 0
+        position = 0
+        while movable and unmoved < len(movable):
+            i = movable[position % len(movable)]
+            position += 1
+            rest = current[:i] + current[i + 1:]
+            options = np.flatnonzero(self.c.allowed(rest))
+            options = options[options != current[i]]
+            unmoved += 1
+            if len(options) == 0:
+                continue
+            sets = np.tile(np.asarray(current, dtype=np.int64), (len(options), 1))
+            sets[:, i] = options
             keys = self.keys(sets)
             best = int(np.argmin(keys))
-            if not keys[best] < key - IMPROVEMENT * max(abs(key), 1e-300):
-                return current, key
-            current, key = sets[best].tolist(), float(keys[best])
+            if keys[best] < key - IMPROVEMENT * max(abs(key), 1e-300):
+                current, key = sets[best].tolist(), float(keys[best])
+                unmoved = 1  # this position needs no re-check until the others have had a turn
+        return current, key
 
     def enumerate(self) -> int:
         """Score every feasible set (fixed anchors plus any free ones); returns how many."""
@@ -202,11 +209,17 @@ class _Problem:
         they are mirror or rotated copies of one layout, and confirming copies by Monte-Carlo
         would tell nothing new.
         """
+        if not self._sets:
+            return []
+        sets = np.concatenate(self._sets)
+        keys = np.concatenate(self._keys)
+        order = np.lexsort(tuple(sets[:, j] for j in range(sets.shape[1] - 1, -1, -1)) + (keys,))
         best: list[tuple[tuple[int, ...], float]] = []
-        for row, key in sorted(self.seen.items(), key=lambda item: (item[1], item[0])):
+        for index in order:
+            key = float(keys[index])
             if best and abs(key - best[-1][1]) <= 1e-9 * max(abs(key), 1e-300):
                 continue
-            best.append((row, key))
+            best.append((tuple(int(i) for i in sets[index]), key))
             if len(best) == count:
                 break
         return best
