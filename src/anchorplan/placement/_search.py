@@ -147,8 +147,10 @@ class _Problem:
             options = np.flatnonzero(self.c.allowed(chosen))
             if len(options) == 0:
                 return None
-            sets = np.column_stack([np.tile(chosen, (len(options), 1)).reshape(len(options), -1), options])
-            chosen.append(int(options[np.argmin(self.keys(sets.astype(np.int64)))]))
+            sets = np.empty((len(options), len(chosen) + 1), dtype=np.int64)
+            sets[:, :-1] = chosen
+            sets[:, -1] = options
+            chosen.append(int(options[np.argmin(self.keys(sets))]))
         return chosen
 
     def random_start(self, rng: np.random.Generator) -> list[int] | None:
