@@ -164,34 +164,53 @@ class _Problem:
         return chosen
 
     def swap(self, chosen: list[int]) -> tuple[list[int], float]:
-        """Exchange local search to a 1-swap local optimum.
+        """Exchange local search of one start (see :meth:`local_search`)."""
+        return self.local_search([chosen])[0]
+
+    def local_search(self, starts: list[list[int]]) -> list[tuple[list[int], float]]:
+        """Exchange local search of several starts to 1-swap local optima.
 
         Cyclic over the chosen anchors (as RELOCATE's coordinate descent): each in turn is
-        replaced by the best feasible candidate if that improves the key; it stops after a
-        full cycle without a move, where no single swap improves.
+        replaced by the best feasible candidate if that improves the key; a start stops after a
+        full cycle without a move, where no single swap improves. The starts advance in
+        lockstep so that one screen call scores all their neighbours (each start's path is the
+        one it would take alone: a set's key does not depend on its batch).
         """
-        current = list(chosen)
-        key = float(self.keys(np.array([current], dtype=np.int64))[0])
-        movable = list(range(len(self.c.fixed), len(current)))
-        unmoved = 0
-        position = 0
-        while movable and unmoved < len(movable):
-            i = movable[position % len(movable)]
-            position += 1
-            rest = current[:i] + current[i + 1:]
-            options = np.flatnonzero(self.c.allowed(rest))
-            options = options[options != current[i]]
-            unmoved += 1
-            if len(options) == 0:
-                continue
-            sets = np.tile(np.asarray(current, dtype=np.int64), (len(options), 1))
-            sets[:, i] = options
-            keys = self.keys(sets)
-            best = int(np.argmin(keys))
-            if keys[best] < key - IMPROVEMENT * max(abs(key), 1e-300):
-                current, key = sets[best].tolist(), float(keys[best])
-                unmoved = 1  # this position needs no re-check until the others have had a turn
-        return current, key
+        current = [list(start) for start in starts]
+        keys = [float(k) for k in self.keys(np.array(current, dtype=np.int64))]
+        movable = list(range(len(self.c.fixed), self.c.n_anchors))
+        unmoved = [0] * len(current)
+        turn = [0] * len(current)
+        active = [bool(movable)] * len(current)
+        while any(active):
+            blocks, owners = [], []
+            for s in range(len(current)):
+                if not active[s]:
+                    continue
+                i = movable[turn[s] % len(movable)]
+                turn[s] += 1
+                unmoved[s] += 1
+                rest = current[s][:i] + current[s][i + 1:]
+                options = np.flatnonzero(self.c.allowed(rest))
+                options = options[options != current[s][i]]
+                if len(options):
+                    sets = np.tile(np.asarray(current[s], dtype=np.int64), (len(options), 1))
+                    sets[:, i] = options
+                    blocks.append(sets)
+                    owners.append(s)
+            if blocks:
+                scored = self.keys(np.concatenate(blocks))
+                start = 0
+                for s, sets in zip(owners, blocks):
+                    block_keys = scored[start:start + len(sets)]
+                    start += len(sets)
+                    best = int(np.argmin(block_keys))
+                    if block_keys[best] < keys[s] - IMPROVEMENT * max(abs(keys[s]), 1e-300):
+                        current[s], keys[s] = sets[best].tolist(), float(block_keys[best])
+                        unmoved[s] = 1  # this position is settled until the others have had a turn
+            for s in range(len(current)):
+                active[s] = active[s] and unmoved[s] < len(movable)
+        return list(zip(current, keys))
 
     def enumerate(self) -> int:
         """Score every feasible set (fixed anchors plus any free ones); returns how many."""
@@ -326,10 +345,10 @@ def search_placements(
         rng = np.random.default_rng([int(seed), int(n_anchors)])
         starts = [("greedy-log-det", problem.greedy_log_det()), ("greedy-objective", problem.greedy_objective())]
         starts += [(f"restart-{k}", problem.random_start(rng)) for k in range(restarts)]
-        for name, start in starts:
-            if start is not None:
-                optimum, _ = problem.swap(start)
-                origin.setdefault(tuple(sorted(optimum)), name)
+        starts = [(name, start) for name, start in starts if start is not None]
+        optima = problem.local_search([start for _, start in starts]) if starts else []
+        for (name, _), (optimum, _) in zip(starts, optima):
+            origin.setdefault(tuple(sorted(optimum)), name)
     best = problem.finalists(finalists)
     if not best:
         constraints.refuse_infeasible()
