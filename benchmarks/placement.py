@@ -137,7 +137,7 @@ def search_times(tags, candidates, labels, sizes) -> None:
         problem = _Problem(candidates, labels, setup, pairs, constraints, "mean-error", None)
         greedy = greedy_comparison(problem)
         top = found[0]
-        print(f"{n:3d} {wall:7.2f} {problem.n_evaluated:10,d} {top.mean_error:12.4f} {top.predicted_fraction[0]:7.3f}  "
+        print(f"{n:3d} {wall:7.2f} {top.n_evaluated:10,d} {top.mean_error:12.4f} {top.predicted_fraction[0]:7.3f}  "
               f"{top.found_by:16s} {greedy['log-det']:13.4f} {greedy['log-det+swap']:7.4f} "
               f"{greedy['objective']:10.4f} {greedy['objective+swap']:7.4f}")
 

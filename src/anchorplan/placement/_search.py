@@ -55,7 +55,10 @@ class Placement:
     ill_conditioned : int
         Tag points with an ill-conditioned bound.
     found_by : str
-        "enumeration", "greedy-log-det", "greedy-objective" or "restart-<k>" (its local search).
+        "enumeration", "greedy-log-det", "greedy-objective", "restart-<k>" (its local search)
+        or "swap-neighbour".
+    n_evaluated : int
+        Sets the search scored in all (the same for every finalist of one search).
     """
 
     indices: np.ndarray
@@ -70,6 +73,7 @@ class Placement:
     coplanar: bool
     ill_conditioned: int
     found_by: str
+    n_evaluated: int
 
 
 def objective_keys(result: ScreenResult, objective: str, threshold: float | None) -> np.ndarray:
@@ -373,6 +377,6 @@ def _describe(problem: _Problem, best, origin, origin_default: str, thresholds: 
             indices, problem.candidates[indices], problem.labels[indices], problem.objective, value,
             float(result.mean_error[i]), float(result.log_det[i]), thresholds,
             tuple(float(f) for f in result.predicted_fraction[i]), bool(result.coplanar[i]),
-            int(result.ill_conditioned[i]), origin.get(tuple(row), origin_default),
+            int(result.ill_conditioned[i]), origin.get(tuple(row), origin_default), problem.n_evaluated,
         ))
     return out
