@@ -14,6 +14,7 @@ exact values of the Gaussian model as ``sphere_order`` grows.
 
 from __future__ import annotations
 
+import itertools
 from functools import cache
 
 import numpy as np
@@ -29,6 +30,36 @@ DEFAULT_RADIAL_NODES = 8
 
 
 
+#: Lebedev rules of orders 7 and 11 in closed form (Lebedev 1976): orbits of the octahedral
+#: group — a1: (±1, 0, 0), a2: (±1, ±1, 0)/√2, a3: (±1, ±1, ±1)/√3, b: (±l, ±l, ±m), l = 1/√11,
+#: m = 3/√11 — with their weights; the defaults need no recent scipy.
+_CLOSED_FORM = {
+    7: {"a1": 1 / 21, "a2": 4 / 105, "a3": 9 / 280},
+    11: {"a1": 4 / 315, "a2": 64 / 2835, "a3": 27 / 1280, "b": 14641 / 725760},
+}
+
+
+def _closed_form_rule(order: int) -> tuple[np.ndarray, np.ndarray]:
+    points, weights = [], []
+    for orbit, weight in _CLOSED_FORM[order].items():
+        if orbit == "a1":
+            base = [(1.0, 0.0, 0.0)]
+        elif orbit == "a2":
+            base = [(1 / np.sqrt(2), 1 / np.sqrt(2), 0.0)]
+        elif orbit == "a3":
+            base = [(1 / np.sqrt(3),) * 3]
+        else:
+            base = [(1 / np.sqrt(11), 1 / np.sqrt(11), 3 / np.sqrt(11))]
+        orbit_points = set()
+        for point in base:
+            for perm in itertools.permutations(point):
+                for signs in itertools.product((1.0, -1.0), repeat=3):
+                    orbit_points.add(tuple(float(np.round(c * sg, 15)) + 0.0 for c, sg in zip(perm, signs)))
+        points += sorted(orbit_points)
+        weights += [weight] * len(orbit_points)
+    return np.array(points).T, 4 * np.pi * np.array(weights)
+
+
 @cache
 def sphere_rule(order: int = DEFAULT_SPHERE_ORDER) -> tuple[np.ndarray, np.ndarray]:
     """Lebedev directions and weights of the unit sphere.
@@ -40,9 +71,12 @@ def sphere_rule(order: int = DEFAULT_SPHERE_ORDER) -> tuple[np.ndarray, np.ndarr
     weights : (n_directions,) array [-]
         Summing to 1: ``Σ w f(ω) ≈ (1/4π) ∮ f dΩ``.
     """
-    from scipy.integrate import lebedev_rule  # scipy ≥ 1.15; loaded only by the placement screen
+    if order in _CLOSED_FORM:
+        points, weights = _closed_form_rule(order)
+    else:
+        from scipy.integrate import lebedev_rule  # scipy ≥ 1.15 for orders other than 7 and 11
 
-    points, weights = lebedev_rule(order)
+        points, weights = lebedev_rule(order)
     directions = np.ascontiguousarray(points.T)
     directions.setflags(write=False)
     weights = weights / weights.sum()
