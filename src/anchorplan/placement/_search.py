@@ -55,7 +55,10 @@ class Placement:
     ill_conditioned : int
         Tag points with an ill-conditioned bound.
     found_by : str
-        "enumeration", "greedy-log-det", "greedy-objective" or "restart-<k>" (its local search).
+        "enumeration", "greedy-log-det", "greedy-objective", "restart-<k>" (its local search)
+        or "swap-neighbour".
+    n_evaluated : int
+        Sets the search scored in all (the same for every finalist of one search).
     """
 
     indices: np.ndarray
@@ -70,6 +73,7 @@ class Placement:
     coplanar: bool
     ill_conditioned: int
     found_by: str
+    n_evaluated: int
 
 
 def objective_keys(result: ScreenResult, objective: str, threshold: float | None) -> np.ndarray:
@@ -97,7 +101,8 @@ class _Problem:
         self.c = constraints
         self.objective = objective
         self.threshold = threshold
-        self.seen: dict[tuple[int, ...], float] = {}
+        self._sets: list[np.ndarray] = []
+        self._keys: list[np.ndarray] = []
         self.n_evaluated = 0
 
     def keys(self, sets: np.ndarray) -> np.ndarray:
@@ -107,8 +112,8 @@ class _Problem:
         keys = objective_keys(screen_indexed(self.pairs, sets, self.setup), self.objective, self.threshold)
         self.n_evaluated += len(sets)
         if sets.shape[1] == self.c.n_anchors:
-            for row, key in zip(np.sort(sets, axis=1).tolist(), keys.tolist()):
-                self.seen[tuple(row)] = key
+            self._sets.append(np.sort(sets, axis=1))
+            self._keys.append(keys)
         return keys
 
     def greedy_log_det(self) -> list[int] | None:
@@ -146,8 +151,10 @@ class _Problem:
             options = np.flatnonzero(self.c.allowed(chosen))
             if len(options) == 0:
                 return None
-            sets = np.column_stack([np.tile(chosen, (len(options), 1)).reshape(len(options), -1), options])
-            chosen.append(int(options[np.argmin(self.keys(sets.astype(np.int64)))]))
+            sets = np.empty((len(options), len(chosen) + 1), dtype=np.int64)
+            sets[:, :-1] = chosen
+            sets[:, -1] = options
+            chosen.append(int(options[np.argmin(self.keys(sets))]))
         return chosen
 
     def random_start(self, rng: np.random.Generator) -> list[int] | None:
@@ -161,28 +168,53 @@ class _Problem:
         return chosen
 
     def swap(self, chosen: list[int]) -> tuple[list[int], float]:
-        """Best-improvement exchange local search to a 1-swap local optimum."""
-        current = list(chosen)
-        key = float(self.keys(np.array([current], dtype=np.int64))[0])
-        movable = range(len(self.c.fixed), len(current))
-        while True:
-            blocks = []
-            for i in movable:
-                rest = current[:i] + current[i + 1:]
+        """Exchange local search of one start (see :meth:`local_search`)."""
+        return self.local_search([chosen])[0]
+
+    def local_search(self, starts: list[list[int]]) -> list[tuple[list[int], float]]:
+        """Exchange local search of several starts to 1-swap local optima.
+
+        Cyclic over the chosen anchors (as RELOCATE's coordinate descent): each in turn is
+        replaced by the best feasible candidate if that improves the key; a start stops after a
+        full cycle without a move, where no single swap improves. The starts advance in
+        lockstep so that one screen call scores all their neighbours (each start's path is the
+        one it would take alone: a set's key does not depend on its batch).
+        """
+        current = [list(start) for start in starts]
+        keys = [float(k) for k in self.keys(np.array(current, dtype=np.int64))]
+        movable = list(range(len(self.c.fixed), self.c.n_anchors))
+        unmoved = [0] * len(current)
+        turn = [0] * len(current)
+        active = [bool(movable)] * len(current)
+        while any(active):
+            blocks, owners = [], []
+            for s in range(len(current)):
+                if not active[s]:
+                    continue
+                i = movable[turn[s] % len(movable)]
+                turn[s] += 1
+                unmoved[s] += 1
+                rest = current[s][:i] + current[s][i + 1:]
                 options = np.flatnonzero(self.c.allowed(rest))
-                options = options[options != current[i]]
+                options = options[options != current[s][i]]
                 if len(options):
-                    sets = np.tile(np.asarray(current, dtype=np.int64), (len(options), 1))
+                    sets = np.tile(np.asarray(current[s], dtype=np.int64), (len(options), 1))
                     sets[:, i] = options
                     blocks.append(sets)
-            if not blocks:
-                return current, key
-            sets = np.concatenate(blocks)
-            keys = self.keys(sets)
-            best = int(np.argmin(keys))
-            if not keys[best] < key - IMPROVEMENT * max(abs(key), 1e-300):
-                return current, key
-            current, key = sets[best].tolist(), float(keys[best])
+                    owners.append(s)
+            if blocks:
+                scored = self.keys(np.concatenate(blocks))
+                start = 0
+                for s, sets in zip(owners, blocks):
+                    block_keys = scored[start:start + len(sets)]
+                    start += len(sets)
+                    best = int(np.argmin(block_keys))
+                    if block_keys[best] < keys[s] - IMPROVEMENT * max(abs(keys[s]), 1e-300):
+                        current[s], keys[s] = sets[best].tolist(), float(block_keys[best])
+                        unmoved[s] = 1  # this position is settled until the others have had a turn
+            for s in range(len(current)):
+                active[s] = active[s] and unmoved[s] < len(movable)
+        return list(zip(current, keys))
 
     def enumerate(self) -> int:
         """Score every feasible set (fixed anchors plus any free ones); returns how many."""
@@ -202,11 +234,17 @@ class _Problem:
         they are mirror or rotated copies of one layout, and confirming copies by Monte-Carlo
         would tell nothing new.
         """
+        if not self._sets:
+            return []
+        sets = np.concatenate(self._sets)
+        keys = np.concatenate(self._keys)
+        order = np.lexsort(tuple(sets[:, j] for j in range(sets.shape[1] - 1, -1, -1)) + (keys,))
         best: list[tuple[tuple[int, ...], float]] = []
-        for row, key in sorted(self.seen.items(), key=lambda item: (item[1], item[0])):
+        for index in order:
+            key = float(keys[index])
             if best and abs(key - best[-1][1]) <= 1e-9 * max(abs(key), 1e-300):
                 continue
-            best.append((row, key))
+            best.append((tuple(int(i) for i in sets[index]), key))
             if len(best) == count:
                 break
         return best
@@ -311,10 +349,10 @@ def search_placements(
         rng = np.random.default_rng([int(seed), int(n_anchors)])
         starts = [("greedy-log-det", problem.greedy_log_det()), ("greedy-objective", problem.greedy_objective())]
         starts += [(f"restart-{k}", problem.random_start(rng)) for k in range(restarts)]
-        for name, start in starts:
-            if start is not None:
-                optimum, _ = problem.swap(start)
-                origin.setdefault(tuple(sorted(optimum)), name)
+        starts = [(name, start) for name, start in starts if start is not None]
+        optima = problem.local_search([start for _, start in starts]) if starts else []
+        for (name, _), (optimum, _) in zip(starts, optima):
+            origin.setdefault(tuple(sorted(optimum)), name)
     best = problem.finalists(finalists)
     if not best:
         constraints.refuse_infeasible()
@@ -339,6 +377,6 @@ def _describe(problem: _Problem, best, origin, origin_default: str, thresholds: 
             indices, problem.candidates[indices], problem.labels[indices], problem.objective, value,
             float(result.mean_error[i]), float(result.log_det[i]), thresholds,
             tuple(float(f) for f in result.predicted_fraction[i]), bool(result.coplanar[i]),
-            int(result.ill_conditioned[i]), origin.get(tuple(row), origin_default),
+            int(result.ill_conditioned[i]), origin.get(tuple(row), origin_default), problem.n_evaluated,
         ))
     return out
