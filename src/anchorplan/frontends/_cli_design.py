@@ -76,6 +76,7 @@ def design(
     seed: Optional[int] = typer.Option(None, "--seed", help="Random seed (overrides the scenario's)."),
     solver: Optional[list[str]] = typer.Option(None, "--solver", help="Solver(s) to use instead of the scenario's."),
     figures: bool = typer.Option(True, "--figures/--no-figures", help="Write PNG figures."),
+    report: bool = typer.Option(True, "--report/--no-report", help="Write report.html (interactive, self-contained)."),
     resume: bool = typer.Option(True, "--resume/--no-resume", help="Keep finished work in <out>.partial/ and reuse it after an interruption."),
 ) -> None:
     """Simulate every combination of a scenario and recommend the optimal one (paper eq. 3-4)."""
@@ -126,7 +127,7 @@ def design(
             error_console.print(f"[yellow]interrupted[/]: nothing written to {folder}{kept}")
             raise typer.Exit(130) from None
     elapsed = time.perf_counter() - started
-    write_results(result, folder, figures=figures)
+    write_results(result, folder, figures=figures, report=report)
     if partial is not None:
         import shutil
 

@@ -13,31 +13,27 @@ import pandas as pd  # noqa: E402
 
 from anchorplan.pipeline._design import COPLANAR_TOLERANCE  # noqa: E402
 from anchorplan.pipeline._paper_configurations import (  # noqa: E402
-    FEWEST_ANCHORS,
-    MOST_ANCHORS,
     PAPER_DEVICES,
     PAPER_TABLE_THRESHOLD,
-    PAPER_TABLES,
     comparison_verdicts,
 )
 from anchorplan.pipeline._result import DesignResult, threshold_label  # noqa: E402
 
-from anchorplan.frontends.comparisons import (  # noqa: E402
+from anchorplan.analysis import (  # noqa: E402
     COVERAGE_FACTOR,
-    _by_anchors,
+    by_anchors as _by_anchors,
     comparison_map_data,
+    count_ranges,
     format_fraction,
+    paper_tables,
+    same_count_verdicts,
 )
+from anchorplan.analysis import is_paper_case_study as _is_paper_scenario  # noqa: E402
 
 
 def is_paper_case_study(result: DesignResult) -> bool:
-    """Whether the run is the paper's Section V study: named so, or configurations 1 and 2 with the three presets."""
-    scenario = result.scenario
-    strategies = {arrangement.strategy for arrangement in scenario.arrangements}
-    devices = {device.name for device in scenario.devices}
-    return scenario.name == "paper-case-study" or (
-        {"configuration-1", "configuration-2"} <= strategies and set(PAPER_DEVICES.values()) <= devices
-    )
+    """Whether the run is the paper's Section V study (:func:`anchorplan.analysis.is_paper_case_study`)."""
+    return _is_paper_scenario(result.scenario)
 
 
 # --- the paper's case study: its findings and tables against this run ------------------------
@@ -76,37 +72,6 @@ PAPER_EXAMPLE_ANCHORS = 7
 def _spread_as_uncertainty(rows: pd.DataFrame) -> pd.DataFrame:
     """Rows whose U is replaced by the expanded spread k·s of single tag points (the wider alternative)."""
     return rows.assign(mean_error_expanded_uncertainty=COVERAGE_FACTOR * rows["std_error"])
-
-
-def count_ranges(counts: Sequence[int]) -> str:
-    """Anchor counts as ranges: ``[4, 5, 6, 9]`` → ``"4–6, 9"``; empty → ``"none"``."""
-    values = sorted(int(n) for n in counts)
-    if not values:
-        return "none"
-    parts, start = [], values[0]
-    for previous, current in zip(values, values[1:] + [None]):
-        if current is None or current != previous + 1:
-            parts.append(f"{start}" if start == previous else f"{start}–{previous}")
-            start = current
-    return ", ".join(parts)
-
-
-def same_count_verdicts(x_rows: pd.DataFrame, y_rows: pd.DataFrame) -> pd.DataFrame:
-    """E_n and verdicts of x against y at equal N only (the diagonal of a comparison map).
-
-    Returns
-    -------
-    pandas.DataFrame
-        ``n_anchors``, ``normalized_error`` [-] and ``verdict`` (+1 x better, 0 compatible, −1 y better)
-        for every N both have.
-    """
-    x = _by_anchors(x_rows).set_index("n_anchors")
-    y = _by_anchors(y_rows).set_index("n_anchors")
-    common = x.index.intersection(y.index)
-    x, y = x.loc[common], y.loc[common]
-    en, verdicts = comparison_verdicts(x["mean_error"].to_numpy(), x["mean_error_expanded_uncertainty"].to_numpy(),
-                                       y["mean_error"].to_numpy(), y["mean_error_expanded_uncertainty"].to_numpy())
-    return pd.DataFrame({"n_anchors": common.to_numpy(), "normalized_error": np.diag(en), "verdict": np.diag(verdicts)})
 
 
 def _markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
@@ -231,18 +196,19 @@ def _table_sections(run: _PaperRun) -> list[str]:
     lines = [f"## Tables IV–V: F (F_low, F_up) [%] at ε_th = {PAPER_TABLE_THRESHOLD:g} m, the paper's beside ours", ""]
     if f"F_{label}" not in run.subset.columns:
         return lines + [f"This run did not report F at {PAPER_TABLE_THRESHOLD:g} m (add it to target.cdf_thresholds).", ""]
-    for number, arrangement, key in (("IV", run.configuration_1, "configuration-1"), ("V", run.configuration_2, "configuration-2")):
-        per_device = run.per_device(arrangement)
+    configurations = (("IV", run.configuration_1, "configuration-1"), ("V", run.configuration_2, "configuration-2"))
+    tables = paper_tables(run.subset, configurations, run.devices)
+    for number, arrangement, _ in configurations:
+        part = tables[tables["table"] == number]
         body = []
-        for i, n in enumerate(per_device[run.devices[0][0]]["n_anchors"]):
+        for n, rows in part.groupby("n_anchors", sort=False):
             cells = [str(n)]
-            for paper, part in per_device.items():
-                printed = dict(zip(range(FEWEST_ANCHORS, MOST_ANCHORS + 1), PAPER_TABLES[key][paper])).get(int(n))
-                row = part.iloc[i]
-                cells += [format_fraction(*printed) if printed else "—",
-                          format_fraction(100 * row[f"F_{label}"], 100 * row[f"F_low_{label}"], 100 * row[f"F_up_{label}"])]
+            for row in rows.itertuples(index=False):
+                printed = (row.paper_F, row.paper_F_low, row.paper_F_up)
+                cells += [format_fraction(*printed) if np.isfinite(row.paper_F) else "—",
+                          format_fraction(row.F, row.F_low, row.F_up)]
             body.append(cells)
-        header = ["N"] + [f"{paper} {who}" for paper in per_device for who in ("paper", "ours")]
+        header = ["N"] + [f"{paper} {who}" for paper, _ in run.devices for who in ("paper", "ours")]
         lines += [f"Table {number} ({arrangement}):", ""] + _markdown_table(header, body)
     return lines
 

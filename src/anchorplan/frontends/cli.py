@@ -6,6 +6,7 @@ import importlib
 import importlib.util
 
 from anchorplan.frontends import _cli_design  # noqa: F401  (registers design, example, devices)
+from anchorplan.frontends import _cli_report  # noqa: F401  (registers report)
 from anchorplan.frontends._app import app
 
 # calibrate / validate (measured data) live in their own module

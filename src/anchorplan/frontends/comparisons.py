@@ -1,9 +1,9 @@
-"""Comparison figures and tables of a design run: the paper's Figs. 13–17 and Tables IV–V, for any scenario.
+"""Comparison figures and files of a design run: the paper's Figs. 13–17 and Tables IV–V, for any scenario.
 
-A *variant column* is one of arrangement, device, solver, repeats and fusion; it *varies* when the
-run has more than one value of it, and a *context* is one combination of values of the varying
-columns other than the one being compared. :func:`write_comparisons` puts everything into
-``<results>/comparisons/``, a CSV beside every PNG with the numbers behind it:
+The numbers come from :mod:`anchorplan.analysis` (a *context* is one combination of values of
+the varying variant columns other than the one being compared); this module draws and writes
+them. :func:`write_comparisons` puts everything into ``<results>/comparisons/``, a CSV beside
+every PNG with the numbers behind it:
 
 - ``comparison[_<context>]``: Figs. 13–15 — (a) for every pair of arrangements (y: the one
   listed first in the scenario, x: the other) the verdict of
@@ -15,15 +15,13 @@ columns other than the one being compared. :func:`write_comparisons` puts everyt
 - ``table_F-<ε_th>m_<arrangement>`` (``.csv`` and ``.md``): F (F_low, F_up) [%] per N, a column
   per context — Tables IV–V.
 
-U is the expanded uncertainty of a combination's mean error over its n tag points,
-U = k·s/√n with s the sample standard deviation (ddof = 1) of the n errors and k = 2 (≈ 95 %);
-two mean errors are compatible when E_n = |m₁ − m₂| / √(U₁² + U₂²) ≤ 1.
+U = k·s/√n is the expanded uncertainty of a mean error over n tag points (k =
+:data:`~anchorplan.analysis.COVERAGE_FACTOR`); two mean errors are compatible when
+E_n = |m₁ − m₂| / √(U₁² + U₂²) ≤ 1.
 """
 
 from __future__ import annotations
 
-import itertools
-import re
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -36,193 +34,50 @@ from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-from anchorplan.pipeline._paper_configurations import (  # noqa: E402
-    comparison_verdicts,
+from anchorplan.analysis import (  # noqa: E402,F401  (re-exported: the tables' historical home)
+    COVERAGE_FACTOR,
+    VARIANT_COLUMNS,
+    NO_VERDICT,
+    cdf_map_data,
+    cdf_map_matrix,
+    cdf_panels,
+    comparison_map_data,
+    comparison_panels,
+    context_label,
+    context_suffix,
+    format_fraction,
+    fraction_table,
+    fraction_table_markdown,
+    fraction_tables,
+    mean_error_data,
+    mean_error_panels,
+    reported_thresholds,
+    slug,
+    split_by,
+    value_text,
+    varying_columns,
+    verdict_grid,
+    verdict_names,
+    with_context,
 )
 from anchorplan.pipeline._result import DesignResult, threshold_label  # noqa: E402
 
 DPI = 150
-VARIANT_COLUMNS: tuple[str, ...] = ("arrangement", "device", "solver", "repeats", "fusion")
-COVERAGE_FACTOR = 2.0
-"""k of U = k·s/√n and of the spread band ±k·s; the pipeline's ``mean_error_expanded_uncertainty`` uses the same."""
 
 #: Verdict colours as in the paper: red (y better), yellow (compatible), green (x better), grey (no verdict).
 VERDICT_COLOURS = ("#d62728", "#f2d22e", "#2ca02c", "#bbbbbb")
 _VERDICT_CMAP = ListedColormap(VERDICT_COLOURS)
 _VERDICT_NORM = BoundaryNorm([-1.5, -0.5, 0.5, 1.5, 2.5], len(VERDICT_COLOURS))
-_NO_VERDICT = 2
-
-
-def varying_columns(table: pd.DataFrame) -> list[str]:
-    """The variant columns of a combinations table that take more than one value."""
-    return [column for column in VARIANT_COLUMNS if table[column].nunique() > 1]
-
-
-def value_text(column: str, value: Any) -> str:
-    """How a variant value reads in titles and file names (``100`` repeats → ``"100 repeats"``)."""
-    return f"{value} repeats" if column == "repeats" else str(value)
-
-
-def context_label(context: dict[str, Any]) -> str:
-    """Comma-separated values of a context; empty for the empty context."""
-    return ", ".join(value_text(column, value) for column, value in context.items())
-
-
-def slug(text: str) -> str:
-    """``text`` made safe for a file name: runs of other characters become one hyphen."""
-    return re.sub(r"[^A-Za-z0-9._-]+", "-", text).strip("-") or "all"
-
-
-def _suffix(context: dict[str, Any]) -> str:
-    return "".join(f"_{slug(value_text(column, value))}" for column, value in context.items())
-
-
-def split_by(table: pd.DataFrame, columns: Sequence[str]) -> list[tuple[dict[str, Any], pd.DataFrame]]:
-    """Rows of ``table`` grouped by ``columns`` in order of first appearance, each with its values."""
-    if not columns:
-        return [({}, table)]
-    groups = []
-    for key, part in table.groupby(list(columns), sort=False):
-        values = key if isinstance(key, tuple) else (key,)
-        groups.append((dict(zip(columns, values)), part))
-    return groups
-
-
-def _by_anchors(rows: pd.DataFrame) -> pd.DataFrame:
-    return rows.sort_values("n_anchors", kind="stable")
-
-
-def comparison_map_data(x_rows: pd.DataFrame, y_rows: pd.DataFrame) -> pd.DataFrame:
-    """The numbers behind one comparison map: every (N_y, N_x) pairing with E_n and the verdict.
-
-    Parameters
-    ----------
-    x_rows, y_rows : pandas.DataFrame
-        Combination rows of the x-axis and y-axis variants (one per N), with ``n_anchors``,
-        ``mean_error`` [m] and ``mean_error_expanded_uncertainty`` [m].
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per pairing, N_y slowest: ``n_anchors_x``, ``n_anchors_y``, ``mean_error_x``,
-        ``expanded_uncertainty_x``, ``mean_error_y``, ``expanded_uncertainty_y`` [m],
-        ``normalized_error`` [-] and ``verdict`` (+1 x better, 0 compatible, −1 y better).
-    """
-    x, y = _by_anchors(x_rows), _by_anchors(y_rows)
-    en, verdicts = comparison_verdicts(
-        x["mean_error"].to_numpy(), x["mean_error_expanded_uncertainty"].to_numpy(),
-        y["mean_error"].to_numpy(), y["mean_error_expanded_uncertainty"].to_numpy(),
-    )
-
-    def grid(rows_y: pd.Series, rows_x: pd.Series) -> tuple[np.ndarray, np.ndarray]:
-        on_y, on_x = np.meshgrid(rows_y.to_numpy(), rows_x.to_numpy(), indexing="ij")
-        return on_y.ravel(), on_x.ravel()
-
-    n_y, n_x = grid(y["n_anchors"], x["n_anchors"])
-    mean_y, mean_x = grid(y["mean_error"], x["mean_error"])
-    u_y, u_x = grid(y["mean_error_expanded_uncertainty"], x["mean_error_expanded_uncertainty"])
-    return pd.DataFrame({
-        "n_anchors_x": n_x, "n_anchors_y": n_y,
-        "mean_error_x": mean_x, "expanded_uncertainty_x": u_x,
-        "mean_error_y": mean_y, "expanded_uncertainty_y": u_y,
-        "normalized_error": en.ravel(), "verdict": verdicts.ravel(),
-    })
-
-
-def mean_error_data(rows: pd.DataFrame, by: str) -> pd.DataFrame:
-    """The numbers behind a mean-error plot: per value of ``by`` and N, the mean error and its bars.
-
-    Returns
-    -------
-    pandas.DataFrame
-        ``by``, ``n_anchors``, ``mean_error``, ``std_error`` [m], ``n_points`` [-],
-        ``expanded_uncertainty`` = k·s/√n [m] (the bars; what E_n uses) and ``expanded_spread``
-        = k·s [m] (the band: how widely single tag points scatter), k = 2.
-    """
-    order = {value: i for i, value in enumerate(dict.fromkeys(rows[by]))}
-    data = rows.assign(_order=rows[by].map(order)).sort_values(["_order", "n_anchors"], kind="stable")
-    return pd.DataFrame({
-        by: data[by].to_numpy(),
-        "n_anchors": data["n_anchors"].to_numpy(),
-        "mean_error": data["mean_error"].to_numpy(),
-        "std_error": data["std_error"].to_numpy(),
-        "n_points": data["n_points"].to_numpy(),
-        "expanded_uncertainty": data["mean_error_expanded_uncertainty"].to_numpy(),
-        "expanded_spread": COVERAGE_FACTOR * data["std_error"].to_numpy(),
-    })
 
 
 def result_thresholds(result: DesignResult) -> list[float]:
     """Every threshold [m] the run reported F at, ascending."""
-    target = result.scenario.target
-    return sorted(set(target.cdf_thresholds) | set(target.error_thresholds))
-
-
-def cdf_map_data(rows: pd.DataFrame, thresholds: Sequence[float]) -> pd.DataFrame:
-    """The numbers behind one CDF-map panel: F, F_low, F_up [-] per (N, threshold [m]), threshold fastest."""
-    ordered = _by_anchors(rows)
-    blocks = [
-        pd.DataFrame({
-            "n_anchors": ordered["n_anchors"].to_numpy(),
-            "threshold": float(t),
-            "F": ordered[f"F_{threshold_label(t)}"].to_numpy(),
-            "F_low": ordered[f"F_low_{threshold_label(t)}"].to_numpy(),
-            "F_up": ordered[f"F_up_{threshold_label(t)}"].to_numpy(),
-        })
-        for t in thresholds
-    ]
-    return pd.concat(blocks, ignore_index=True).sort_values(["n_anchors", "threshold"], kind="stable", ignore_index=True)
-
-
-def cdf_map_matrix(data: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Anchor counts (n_N,), thresholds (n_t,) [m] and F (n_t, n_N) [-] of a CDF-map panel."""
-    grid = data.pivot(index="threshold", columns="n_anchors", values="F")
-    return grid.columns.to_numpy(), grid.index.to_numpy(), grid.to_numpy()
-
-
-def fraction_table(variants: Sequence[tuple[str, pd.DataFrame]], threshold: float) -> pd.DataFrame:
-    """F, F_low and F_up [%] at ``threshold`` [m] per N (rows) for each labelled variant (columns).
-
-    Parameters
-    ----------
-    variants : sequence of (label, rows)
-        Combination rows of each variant, one per N; every variant must have the same N.
-    """
-    label = threshold_label(threshold)
-    columns: dict[str, Any] = {}
-    for name, rows in variants:
-        ordered = _by_anchors(rows)
-        if "n_anchors" not in columns:
-            columns["n_anchors"] = ordered["n_anchors"].to_numpy()
-        for key in ("F", "F_low", "F_up"):
-            columns[f"{name} {key} [%]"] = 100.0 * ordered[f"{key}_{label}"].to_numpy()
-    return pd.DataFrame(columns)
-
-
-def format_fraction(fraction: float, low: float, up: float) -> str:
-    """``"F (F_low, F_up)"`` in percent, one decimal, as the paper's tables print them."""
-    return f"{fraction:.1f} ({low:.1f}, {up:.1f})"
-
-
-def fraction_table_markdown(table: pd.DataFrame, labels: Sequence[str], caption: str) -> str:
-    """A :func:`fraction_table` as a Markdown table, cells ``F (F_low, F_up)`` [%]."""
-    lines = [caption, "", "| No. anchors | " + " | ".join(labels) + " |", "| ---: |" + " ---: |" * len(labels)]
-    for _, row in table.iterrows():
-        cells = [format_fraction(row[f"{n} F [%]"], row[f"{n} F_low [%]"], row[f"{n} F_up [%]"]) for n in labels]
-        lines.append(f"| {int(row['n_anchors'])} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    return reported_thresholds(result.scenario.target)
 
 
 # --- figures ---------------------------------------------------------------------------------
 # Creating axes and their ticks is much of what a figure costs: the comparison figure, drawn once
 # per context, is built once per run and only its data change; the others are one figure each.
-
-
-def _verdict_grid(data: pd.DataFrame) -> np.ndarray:
-    """Verdict codes (n_y, n_x) of a comparison map, :data:`_NO_VERDICT` where E_n is NaN."""
-    verdict = data.pivot(index="n_anchors_y", columns="n_anchors_x", values="verdict").to_numpy(float)
-    known = data.pivot(index="n_anchors_y", columns="n_anchors_x", values="normalized_error").notna().to_numpy()
-    return np.where(known, verdict, _NO_VERDICT)
 
 
 def _index_ticks(ax: Any, axis: str, values: Sequence[Any], size: float) -> None:
@@ -280,7 +135,7 @@ class ComparisonFigure:
     def draw(self, maps: Sequence[pd.DataFrame], mean: pd.DataFrame, title: str) -> Figure:
         """Show one context's map data (:func:`comparison_map_data`, one per pair) and mean data."""
         for mesh, data in zip(self.meshes, maps):
-            mesh.set_array(_verdict_grid(data).ravel())
+            mesh.set_array(verdict_grid(data)[2].ravel())
         _draw_mean_lines(self.mean_axis, mean, self.by, self._drawn)
         self.title.set_text(title)
         return self.figure
@@ -378,10 +233,6 @@ def _save(fig: Figure, path: Path) -> Path:
     return path
 
 
-def _with_context(data: pd.DataFrame, context: dict[str, Any]) -> pd.DataFrame:
-    return data.assign(**context)[list(context) + list(data.columns)] if context else data
-
-
 def write_comparisons(result: DesignResult, folder: str | Path, figures: bool = True) -> list[Path]:
     """Write the comparison figures, the CSV behind each and the F tables into ``folder/comparisons/``.
 
@@ -395,7 +246,7 @@ def write_comparisons(result: DesignResult, folder: str | Path, figures: bool = 
     - ``cdf-maps.png`` / ``.csv``: Figs. 16–17, a row of panels per arrangement, a panel per context.
     - ``table_F-<ε_th>m_<arrangement>.csv`` / ``.md``: Tables IV–V, a column per context.
 
-    When the run is the paper's case study (:func:`is_paper_case_study`), also
+    When the run is the paper's case study (:func:`~anchorplan.analysis.is_paper_case_study`), also
     ``folder/paper-comparison.md``. ``figures=False`` writes everything but the PNG files.
 
     Returns
@@ -407,11 +258,7 @@ def write_comparisons(result: DesignResult, folder: str | Path, figures: bool = 
     out = folder / "comparisons"
     out.mkdir(parents=True, exist_ok=True)
     table = result.combinations
-    varying = varying_columns(table)
-    others = [column for column in varying if column != "arrangement"]
-    arrangements = list(dict.fromkeys(table["arrangement"]))
     n_anchors = sorted(int(n) for n in table["n_anchors"].unique())
-    thresholds = result_thresholds(result)
     written: list[Path] = []
 
     def write_csv(data: pd.DataFrame, stem: str) -> None:
@@ -419,46 +266,33 @@ def write_comparisons(result: DesignResult, folder: str | Path, figures: bool = 
         data.to_csv(path, index=False)
         written.append(path)
 
-    pairs = [(second, first) for first, second in itertools.combinations(arrangements, 2)]
-    comparison = ComparisonFigure(pairs, n_anchors) if figures else None
-    for context, part in split_by(table, others):
-        stem = f"comparison{_suffix(context)}"
-        maps = []
-        for x_name, y_name in pairs:
-            data = comparison_map_data(part[part["arrangement"] == x_name], part[part["arrangement"] == y_name])
-            maps.append(data)
-            better = np.select([data["normalized_error"].isna(), data["verdict"] == 1, data["verdict"] == -1],
-                               ["no verdict", x_name, y_name], "compatible")
-            write_csv(_with_context(data.assign(better=better, x_arrangement=x_name, y_arrangement=y_name), context),
+    panels = comparison_panels(table)
+    comparison = ComparisonFigure([(x, y) for x, y, _ in panels[0].maps], n_anchors) if figures else None
+    for panel in panels:
+        context = panel.context
+        stem = f"comparison{context_suffix(context)}"
+        for x_name, y_name, data in panel.maps:
+            write_csv(with_context(data.assign(better=verdict_names(data, x_name, y_name), x_arrangement=x_name,
+                                               y_arrangement=y_name), context),
                       f"{stem}_map_{slug(x_name)}-vs-{slug(y_name)}")
-        mean = mean_error_data(part, "arrangement")
-        write_csv(_with_context(mean, context), f"{stem}_mean-error")
+        write_csv(with_context(panel.mean, context), f"{stem}_mean-error")
         if comparison is not None:
             title = f"{result.scenario.name}: arrangements compared" + (f", {context_label(context)}" if context else "")
-            written.append(_save(comparison.draw(maps, mean, title), out / f"{stem}.png"))
+            written.append(_save(comparison.draw([data for _, _, data in panel.maps], panel.mean, title), out / f"{stem}.png"))
 
-    for by in others:
-        rest = [column for column in varying if column != by]
-        groups = split_by(table, rest)
-        write_csv(pd.concat([_with_context(mean_error_data(part, by), context) for context, part in groups], ignore_index=True),
+    for by, groups in mean_error_panels(table):
+        write_csv(pd.concat([with_context(data, context) for context, data in groups], ignore_index=True),
                   f"mean-error_by-{by}")
         if figures:
-            panels = [(context_label(context) or result.scenario.name, mean_error_data(part, by)) for context, part in groups]
-            written.append(_save(plot_mean_error_panels(panels, by, f"{result.scenario.name}: mean error by {by}"),
+            named = [(context_label(context) or result.scenario.name, data) for context, data in groups]
+            written.append(_save(plot_mean_error_panels(named, by, f"{result.scenario.name}: mean error by {by}"),
                                  out / f"mean-error_by-{by}.png"))
 
     target = result.scenario.target
-    cdf_grid, cdf_blocks = [], []
-    for arrangement in arrangements:
-        variants = [(context_label(context) or str(rows["device"].iloc[0]), context, rows)
-                    for context, rows in split_by(table[table["arrangement"] == arrangement], others)]
-        panels = [(name, cdf_map_data(rows, thresholds)) for name, _, rows in variants]
-        cdf_grid.append((arrangement, panels))
-        cdf_blocks += [_with_context(data, context).assign(arrangement=arrangement)
-                       for (_, data), (_, context, _) in zip(panels, variants)]
-        labels = [name for name, _, _ in variants]
-        for threshold in target.error_thresholds:
-            numbers = fraction_table([(name, rows) for name, _, rows in variants], threshold)
+    cdf = cdf_panels(table, result_thresholds(result))
+    tables = [fraction_tables(cdf, threshold) for threshold in target.error_thresholds]
+    for per_arrangement in zip(*tables):  # files in the order arrangement, then threshold
+        for threshold, (arrangement, labels, numbers) in zip(target.error_thresholds, per_arrangement):
             stem = f"table_F-{threshold_label(threshold)}m_{slug(arrangement)}"
             write_csv(numbers, stem)
             caption = (f"F (F_low, F_up) [%] at ε_th = {threshold:g} m, {arrangement} "
@@ -466,14 +300,18 @@ def write_comparisons(result: DesignResult, folder: str | Path, figures: bool = 
             path = out / f"{stem}.md"
             path.write_text(fraction_table_markdown(numbers, labels, caption), encoding="utf-8")
             written.append(path)
-    write_csv(pd.concat(cdf_blocks, ignore_index=True), "cdf-maps")
+    write_csv(pd.concat([with_context(panel.data, panel.context).assign(arrangement=panel.arrangement) for panel in cdf],
+                        ignore_index=True), "cdf-maps")
     if figures:
-        written.append(_save(plot_cdf_maps(cdf_grid, target.coverage, f"{result.scenario.name}: empirical CDF of the error"),
+        grid = [(arrangement, [(panel.label, panel.data) for panel in cdf if panel.arrangement == arrangement])
+                for arrangement in dict.fromkeys(panel.arrangement for panel in cdf)]
+        written.append(_save(plot_cdf_maps(grid, target.coverage, f"{result.scenario.name}: empirical CDF of the error"),
                              out / "cdf-maps.png"))
 
-    from anchorplan.frontends._paper_report import is_paper_case_study, paper_comparison_markdown
+    from anchorplan.analysis import is_paper_case_study
+    from anchorplan.frontends._paper_report import paper_comparison_markdown
 
-    if is_paper_case_study(result):
+    if is_paper_case_study(result.scenario):
         path = folder / "paper-comparison.md"
         path.write_text(paper_comparison_markdown(result), encoding="utf-8")
         written.append(path)

@@ -16,45 +16,47 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from anchorplan.analysis import (  # noqa: E402
+    coverage_curves,
+    ecdf_curves,
+    reported_thresholds,
+    slug,
+    variant_label,
+    varying_columns,
+)
 from anchorplan.pipeline._result import DesignResult, threshold_label  # noqa: E402
 
 DPI = 150
-_VARIANT_COLUMNS = ["arrangement", "device", "repeats", "fusion", "solver"]
-
-
-def _varying(table: pd.DataFrame, columns: list[str]) -> list[str]:
-    return [c for c in columns if table[c].nunique() > 1]
-
-
-def _label(row: pd.Series, columns: list[str]) -> str:
-    return ", ".join(f"{row[c]} repeats" if c == "repeats" else str(row[c]) for c in columns) or "all"
 
 
 def cdf_thresholds(result: DesignResult) -> list[float]:
     """The thresholds [m] the run reported F at, ascending."""
-    target = result.scenario.target
-    return sorted(set(target.cdf_thresholds) | set(target.error_thresholds))
+    return reported_thresholds(result.scenario.target)
 
 
 def plot_ecdf_curves(result: DesignResult) -> Figure:
-    """Empirical CDF of the localization error of every combination, one panel per device."""
+    """Empirical CDF of the localization error of every combination, one panel per device
+    (numbers: :func:`anchorplan.analysis.ecdf_curves`)."""
     table = result.combinations
     devices = list(dict.fromkeys(table["device"]))
     fig, axes = plt.subplots(1, len(devices), figsize=(5.5 * len(devices), 4.2), squeeze=False, sharex=True, sharey=True)
-    others = _varying(table, ["arrangement", "repeats", "fusion", "solver"])
+    others = varying_columns(table, ["arrangement", "solver", "repeats", "fusion"])
+    labels = variant_label(table, others)
     counts = sorted(table["n_anchors"].unique())
     colours = plt.cm.viridis(np.linspace(0, 0.9, len(counts)))
     styles = ["-", "--", ":", "-."]
-    variants = list(dict.fromkeys(tuple(r) for r in table[others].itertuples(index=False))) if others else [()]
-    errors = result.errors
+    variants = list(dict.fromkeys(labels))
+    curves = ecdf_curves(result.errors)
+    by_combination = dict(list(curves.groupby("combination", sort=False)))
     for ax, device in zip(axes[0], devices):
-        for _, row in table[table["device"] == device].iterrows():
-            e = np.sort(errors.loc[errors["combination"] == row["combination"], "error"].to_numpy())
-            variant = tuple(row[others]) if others else ()
-            ax.step(e, np.arange(1, e.size + 1) / e.size, where="post",
+        for index, row in table[table["device"] == device].iterrows():
+            curve = by_combination.get(row["combination"])
+            if curve is None:
+                continue
+            ax.step(curve["error"], curve["F"], where="post",
                     color=colours[counts.index(row["n_anchors"])],
-                    linestyle=styles[variants.index(variant) % len(styles)], linewidth=1.2,
-                    label=f"N={row['n_anchors']}" + (f" ({_label(row, others)})" if others else ""))
+                    linestyle=styles[variants.index(labels[index]) % len(styles)], linewidth=1.2,
+                    label=f"N={row['n_anchors']}" + (f" ({labels[index]})" if others else ""))
         for threshold in result.scenario.target.error_thresholds:
             ax.axvline(threshold, color="grey", linewidth=0.8, linestyle=":")
         ax.axhline(result.scenario.target.coverage, color="red", linewidth=0.8, linestyle=":")
@@ -63,28 +65,26 @@ def plot_ecdf_curves(result: DesignResult) -> Figure:
         ax.grid(alpha=0.3)
         ax.set_xlim(left=0)
     axes[0][0].set_ylabel("F(ε) [-]")
-    handles, labels = axes[0][-1].get_legend_handles_labels()
-    fig.legend(handles[: min(len(handles), 24)], labels[:24], loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7)
+    handles, names = axes[0][-1].get_legend_handles_labels()
+    fig.legend(handles[: min(len(handles), 24)], names[:24], loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7)
     fig.suptitle(f"{result.scenario.name}: empirical CDF of the localization error")
     fig.tight_layout()
     return fig
 
 
 def plot_coverage_vs_anchors(result: DesignResult, threshold: float | None = None) -> Figure:
-    """F(ε_th) with its confidence limits against the number of anchors, a line per variant."""
+    """F(ε_th) with its confidence limits against the number of anchors, a line per variant
+    (numbers: :func:`anchorplan.analysis.coverage_curves`)."""
     threshold = result.scenario.target.error_thresholds[0] if threshold is None else threshold
-    label = threshold_label(threshold)
     table = result.combinations
-    others = _varying(table, _VARIANT_COLUMNS)
+    curves = coverage_curves(table, threshold)
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    groups = table.groupby(others, sort=False) if others else [((), table)]
-    for i, (_, part) in enumerate(groups):
-        part = part.sort_values("n_anchors")
+    groups = list(curves.groupby("variant", sort=False))
+    for i, (name, part) in enumerate(groups):
         offset = (i - 0.5 * (len(groups) - 1)) * 0.06
-        f = 100 * part[f"F_{label}"]
-        ax.errorbar(part["n_anchors"] + offset, f,
-                    yerr=[f - 100 * part[f"F_low_{label}"], 100 * part[f"F_up_{label}"] - f],
-                    marker="o", capsize=3, linewidth=1.2, label=_label(part.iloc[0], others))
+        f = 100 * part["F"]
+        ax.errorbar(part["n_anchors"] + offset, f, yerr=[f - 100 * part["F_low"], 100 * part["F_up"] - f],
+                    marker="o", capsize=3, linewidth=1.2, label=name)
     ax.axhline(100 * result.scenario.target.coverage, color="red", linestyle=":", linewidth=1, label="required coverage")
     best = result.best
     ax.plot([best.n_anchors], [100 * best.fraction], marker="*", markersize=16, color="gold",
@@ -200,8 +200,6 @@ def save_design_figures(result: DesignResult, folder: str | Path) -> list[Path]:
     save(plot_ecdf_curves(result), "ecdf_curves.png")
     for threshold in result.scenario.target.error_thresholds:
         save(plot_coverage_vs_anchors(result, threshold), f"coverage_vs_anchors_{threshold_label(threshold)}m.png")
-    from anchorplan.frontends.comparisons import slug
-
     for title, layouts in arrangement_layouts(result):
         save(plot_layouts(result, title, layouts), f"layout_{slug(title)}.png")
     if result.placement_search is not None:

@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from anchorplan._results_writer import register_results_writer
 from anchorplan.pipeline._result import DesignResult
 
 
@@ -97,8 +98,9 @@ def run_side_by_side(tasks: list[Callable[[], object]]) -> None:
         raise RuntimeError(f"writing figures failed in a worker process (exit code {failed[0]})")
 
 
+@register_results_writer
 def write_results(result: DesignResult, folder: str | Path, figures: bool = True,
-                  extra: Callable[[DesignResult, Path], None] | None = None) -> Path:
+                  extra: Callable[[DesignResult, Path], None] | None = None, report: bool = True) -> Path:
     """Write a design run's results folder.
 
     Contents: ``scenario.yaml`` (as resolved, every default filled in, with the seed),
@@ -106,10 +108,15 @@ def write_results(result: DesignResult, folder: str | Path, figures: bool = True
     per combination), ``errors.parquet`` (one row per combination × tag point), ``layouts.csv``
     (every anchor of every arrangement and N), ``placement_search.csv`` (with a searched
     arrangement: every Monte-Carlo-confirmed finalist, screened against simulated) and the PNG
-    figures.
+    figures, and ``report.html`` (:func:`anchorplan.frontends.report.write_report`, built from
+    the files just written, so ``anchorplan report`` rebuilds the same file).
 
     Parameters
     ----------
+    figures : bool
+        Write the PNG figures.
+    report : bool
+        Write ``report.html``.
     extra : callable, optional
         ``extra(result, staging_folder)`` writes further files into the same atomic folder.
     """
@@ -131,6 +138,10 @@ def write_results(result: DesignResult, folder: str | Path, figures: bool = True
         if figures:
             tasks.append(lambda: save_design_figures(result, staging))
         run_side_by_side(tasks)
+        if report:
+            from anchorplan.frontends.report import write_report
+
+            write_report(staging)
         if extra is not None:
             extra(result, staging)
 

@@ -171,8 +171,8 @@ class DesignResult:
             return {}
         return screen_agreement(self.placement_search)
 
-    def save(self, folder: str | Path, figures: bool = True) -> Path:
+    def save(self, folder: str | Path, figures: bool = True, report: bool = True) -> Path:
         """Write the results folder (see :func:`anchorplan.write_results`)."""
-        from anchorplan.frontends.results import write_results
+        from anchorplan._results_writer import write_results_folder
 
-        return write_results(self, folder, figures=figures)
+        return write_results_folder(self, folder, figures=figures, report=report)

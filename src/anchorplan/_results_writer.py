@@ -1,0 +1,26 @@
+"""The seam between a design result and the code that writes its results folder.
+
+:meth:`DesignResult.save` lives in the pipeline, the writer (tables, figures, report) in the
+front-ends; the pipeline must not import front-ends, so the writer registers itself here when
+its module is imported (``import anchorplan`` does) and ``save`` looks it up.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Callable
+
+_WRITER: list[Callable[..., Path]] = []
+
+
+def register_results_writer(writer: Callable[..., Path]) -> Callable[..., Path]:
+    """Make ``writer(result, folder, **options)`` the one :meth:`DesignResult.save` calls; returns it."""
+    _WRITER[:] = [writer]
+    return writer
+
+
+def write_results_folder(result: Any, folder: str | Path, **options: Any) -> Path:
+    """Write ``result``'s folder with the registered writer (see :func:`anchorplan.write_results`)."""
+    if not _WRITER:
+        raise RuntimeError("no results writer registered: import anchorplan (it registers anchorplan.write_results)")
+    return _WRITER[0](result, folder, **options)
