@@ -58,14 +58,26 @@ def comparison_map_data(x_rows: pd.DataFrame, y_rows: pd.DataFrame) -> pd.DataFr
     })
 
 
-def verdict_grid(data: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """N_x (n_x,), N_y (n_y,) and verdict codes (n_y, n_x) of a :func:`comparison_map_data`.
+def _pivot(data: pd.DataFrame, index: str, columns: str, values: Sequence[str]) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """Sorted unique ``columns`` (n_c,) and ``index`` (n_i,) values and one (n_i, n_c) grid per ``values``
+    (NaN where a pairing is missing): ``DataFrame.pivot`` without its index machinery."""
+    cols, at_col = np.unique(data[columns].to_numpy(), return_inverse=True)
+    rows, at_row = np.unique(data[index].to_numpy(), return_inverse=True)
+    grids = []
+    for name in values:
+        grid = np.full((len(rows), len(cols)), np.nan)
+        grid[at_row, at_col] = data[name].to_numpy(float)
+        grids.append(grid)
+    return cols, rows, grids
+
+
+def verdict_grid(data: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """N_x (n_x,), N_y (n_y,), verdict codes (n_y, n_x) and E_n (n_y, n_x) [-] of a :func:`comparison_map_data`.
 
     Codes: +1 x better, 0 compatible, −1 y better, :data:`NO_VERDICT` where E_n is NaN.
     """
-    verdict = data.pivot(index="n_anchors_y", columns="n_anchors_x", values="verdict")
-    known = data.pivot(index="n_anchors_y", columns="n_anchors_x", values="normalized_error").notna().to_numpy()
-    return verdict.columns.to_numpy(), verdict.index.to_numpy(), np.where(known, verdict.to_numpy(float), NO_VERDICT)
+    n_x, n_y, (verdict, en) = _pivot(data, "n_anchors_y", "n_anchors_x", ["verdict", "normalized_error"])
+    return n_x, n_y, np.where(np.isnan(en), NO_VERDICT, verdict), en
 
 
 def verdict_names(data: pd.DataFrame, x_name: str, y_name: str) -> np.ndarray:
@@ -98,25 +110,22 @@ def mean_error_data(rows: pd.DataFrame, by: str) -> pd.DataFrame:
 
 
 def cdf_map_data(rows: pd.DataFrame, thresholds: Sequence[float]) -> pd.DataFrame:
-    """The numbers behind one CDF-map panel: F, F_low, F_up [-] per (N, threshold [m]), threshold fastest."""
+    """The numbers behind one CDF-map panel: F, F_low, F_up [-] per (N, threshold [m]), N slowest, threshold fastest."""
     ordered = by_anchors(rows)
-    blocks = [
-        pd.DataFrame({
-            "n_anchors": ordered["n_anchors"].to_numpy(),
-            "threshold": float(t),
-            "F": ordered[f"F_{threshold_label(t)}"].to_numpy(),
-            "F_low": ordered[f"F_low_{threshold_label(t)}"].to_numpy(),
-            "F_up": ordered[f"F_up_{threshold_label(t)}"].to_numpy(),
-        })
-        for t in thresholds
-    ]
-    return pd.concat(blocks, ignore_index=True).sort_values(["n_anchors", "threshold"], kind="stable", ignore_index=True)
+    ts = sorted(float(t) for t in thresholds)
+    n = ordered["n_anchors"].to_numpy()
+
+    def grid(key: str) -> np.ndarray:  # (n_N, n_t), flattened N-major
+        return np.column_stack([ordered[f"{key}_{threshold_label(t)}"].to_numpy(float) for t in ts]).ravel()
+
+    return pd.DataFrame({"n_anchors": np.repeat(n, len(ts)), "threshold": np.tile(np.asarray(ts, float), len(n)),
+                         "F": grid("F"), "F_low": grid("F_low"), "F_up": grid("F_up")})
 
 
 def cdf_map_matrix(data: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Anchor counts (n_N,), thresholds (n_t,) [m] and F (n_t, n_N) [-] of a CDF-map panel."""
-    grid = data.pivot(index="threshold", columns="n_anchors", values="F")
-    return grid.columns.to_numpy(), grid.index.to_numpy(), grid.to_numpy()
+    n_anchors, thresholds, (fraction,) = _pivot(data, "threshold", "n_anchors", ["F"])
+    return n_anchors, thresholds, fraction
 
 
 def fraction_table(variants: Sequence[tuple[str, pd.DataFrame]], threshold: float) -> pd.DataFrame:

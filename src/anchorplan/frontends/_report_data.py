@@ -142,9 +142,8 @@ def report_data(folder: ResultsFolder) -> dict[str, Any]:
     for panel in analysis.comparison_panels(table):
         maps = []
         for x, y, data in panel.maps:
-            n_x, n_y, codes = analysis.verdict_grid(data)
-            en = data.pivot(index="n_anchors_y", columns="n_anchors_x", values="normalized_error").to_numpy()
-            maps.append({"x": x, "y": y, "n_x": _plain(n_x), "n_y": _plain(n_y), "verdict": _plain(codes), "E_n": _plain(en)})
+            n_x, n_y, codes, en = analysis.verdict_grid(data)
+            maps.append({"x": x, "y": y, "n_x": _plain(n_x), "n_y": _plain(n_y), "verdict": _plain(codes.astype(int)), "E_n": _plain(en)})
         comparison.append({"context": analysis.context_label(panel.context), "maps": maps, "mean": _frame(panel.mean)})
     mean_by = [{"by": by, "panels": [{"context": analysis.context_label(context) or scenario.name, "data": _frame(data)}
                                      for context, data in groups]}
