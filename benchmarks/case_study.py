@@ -1,11 +1,14 @@
-"""End-to-end timing of the paper's case study, and peak memory of a 100-million-solve sweep.
+"""End-to-end timing of the paper's case study and its report, and peak memory of a 100-million-solve sweep.
 
-    python benchmarks/case_study.py            # case study with the fast solver and Nelder-Mead, then the sweep
-    python benchmarks/case_study.py --quick    # smaller sweep (smoke test)
+    python benchmarks/case_study.py                 # case study (fast solver, Nelder-Mead), report, sweep
+    python benchmarks/case_study.py --quick         # smaller sweep (smoke test)
+    python benchmarks/case_study.py --skip-sweep --skip-nelder-mead   # the report targets only
 
 Each run is a separate process (``anchorplan design ...`` or a child Python), timed from
 process start to files written; peak memory is the child's maximum resident set size.
 Targets (issue 4): case study under 5 s with the fast solver; sweep of 1e8 solves under 1 GB.
+Targets (issue 10): report.html built in < 1 s for the case study (in-process, best of 5, and
+``anchorplan report DIR`` as a process); the whole fast-solver run, report included, < 2.5 s.
 """
 
 from __future__ import annotations
@@ -58,10 +61,38 @@ SWEEP = textwrap.dedent(
 )
 
 
+REPORT_BUILD = textwrap.dedent(
+    """
+    import sys, time
+    from anchorplan.frontends.report import write_report
+    times = []
+    for _ in range(5):
+        start = time.perf_counter()
+        path = write_report(sys.argv[1])
+        times.append(time.perf_counter() - start)
+    print(f"{min(times):.3f} {sorted(times)[2]:.3f} {path.stat().st_size}")
+    """
+)
+
+
+def report_timings(folder: Path) -> None:
+    """Report build time in-process (best and median of 5) and as ``anchorplan report`` (a process)."""
+    script = Path(tempfile.mkstemp(suffix=".py")[1])
+    script.write_text(REPORT_BUILD)
+    _, _, output = run_child([sys.executable, str(script), str(folder)])
+    script.unlink()
+    best, median, size = output.split()
+    process, _, _ = run_child(["anchorplan", "report", str(folder)])
+    print(f"\nreport.html of the case study: {int(size) / 1e6:.2f} MB (target < 8 MB); built in {float(best):.3f} s best, "
+          f"{float(median):.3f} s median of 5 in one process (target < 1 s -> {'met' if float(best) < 1 else 'NOT met'}); "
+          f"'anchorplan report DIR' process start to file written {process:.2f} s")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="a 1e7-solve sweep instead of 1e8")
     parser.add_argument("--skip-nelder-mead", action="store_true")
+    parser.add_argument("--skip-sweep", action="store_true")
     args = parser.parse_args()
     exe = ["anchorplan"]
     print(f"machine: {os.cpu_count()} CPUs; python {sys.version.split()[0]}")
@@ -72,17 +103,25 @@ def main() -> None:
         for solver in ["levenberg-marquardt"] + ([] if args.skip_nelder_mead else ["nelder-mead"]):
             elapsed, peak, _ = run_child(exe + ["design", "paper-case-study", "--solver", solver, "--out", str(Path(tmp) / solver)])
             rows.append((solver, elapsed, peak))
-        bare, bare_peak, _ = run_child(exe + ["design", "paper-case-study", "--solver", "levenberg-marquardt",
-                                              "--no-figures", "--out", str(Path(tmp) / "bare")])
+        variants = {}
+        for name, flags in (("--no-figures", ["--no-figures"]), ("--no-figures --no-report", ["--no-figures", "--no-report"])):
+            variants[name] = run_child(exe + ["design", "paper-case-study", "--solver", "levenberg-marquardt", *flags,
+                                              "--out", str(Path(tmp) / name.replace(" ", "_"))])[:2]
         print(f"\npaper-case-study end to end (process start to files written; first, cache-warming run {warm:.1f} s):")
-        print(f"{'solver':<22}{'time [s]':>10}{'peak RSS [MiB]':>16}")
+        print(f"{'solver':<40}{'time [s]':>10}{'peak RSS [MiB]':>16}")
         for solver, elapsed, peak in rows:
-            print(f"{solver:<22}{elapsed:>10.2f}{peak:>16.0f}")
-        print(f"{'levenberg-marquardt, --no-figures':<22}{bare:>10.2f}{bare_peak:>16.0f}")
+            print(f"{solver + ' (figures, report)':<40}{elapsed:>10.2f}{peak:>16.0f}")
+        for name, (elapsed, peak) in variants.items():
+            print(f"{'levenberg-marquardt, ' + name:<40}{elapsed:>10.2f}{peak:>16.0f}")
         if len(rows) == 2:
             print(f"Nelder-Mead / fast solver time ratio: {rows[1][1] / rows[0][1]:.1f}")
-        print(f"target: < 5 s with the fast solver -> {'met' if rows[0][1] < 5 else 'NOT met'} with figures, "
-              f"{'met' if bare < 5 else 'NOT met'} without")
+        report_only = variants["--no-figures"][0]
+        print(f"target: < 5 s with the fast solver -> {'met' if rows[0][1] < 5 else 'NOT met'} with figures")
+        print(f"target: < 2.5 s with the fast solver, report included -> {'met' if rows[0][1] < 2.5 else 'NOT met'} "
+              f"with figures ({rows[0][1]:.2f} s), {'met' if report_only < 2.5 else 'NOT met'} without ({report_only:.2f} s)")
+        report_timings(Path(tmp) / "levenberg-marquardt")
+    if args.skip_sweep:
+        return
     n_tags = 20_000 if args.quick else 200_000
     script = Path(tempfile.mkstemp(suffix=".py")[1])
     script.write_text(SWEEP)
