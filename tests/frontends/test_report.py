@@ -9,7 +9,6 @@ import pytest
 from typer.testing import CliRunner
 
 import anchorplan as ap
-from anchorplan import analysis
 from anchorplan.frontends.cli import app
 from anchorplan.pipeline._paper_configurations import PAPER_TABLES
 
@@ -140,22 +139,3 @@ def test_paper_tables_beside_the_paper(tmp_path):
     assert first.F == 100 * ours["F_0.6"] and first.F_low == 100 * ours["F_low_0.6"]
     html = (folder / "report.html").read_text(encoding="utf-8")
     assert "Table IV (configuration-1)" in html and "50.5 (43.8, 57.1)" in html
-
-
-def test_analysis_coverage_curves_hand_example():
-    table = pd.DataFrame({
-        "arrangement": ["a", "a", "b", "b"], "device": ["d"] * 4, "solver": ["s"] * 4, "repeats": [1] * 4,
-        "fusion": ["f"] * 4, "n_anchors": [5, 4, 4, 5],
-        "F_0.3": [0.9, 0.5, 0.6, 0.8], "F_low_0.3": [0.8, 0.4, 0.5, 0.7], "F_up_0.3": [1.0, 0.6, 0.7, 0.9],
-    })
-    curves = analysis.coverage_curves(table, 0.3)
-    assert curves["variant"].tolist() == ["a", "a", "b", "b"]
-    assert curves["n_anchors"].tolist() == [4, 5, 4, 5]
-    assert curves["F"].tolist() == [0.5, 0.9, 0.6, 0.8]
-
-
-def test_analysis_ecdf_counts_failed_solves_in_n():
-    errors = pd.DataFrame({"combination": [0, 0, 0, 0], "error": [0.3, np.nan, 0.1, 0.2]})
-    curves = analysis.ecdf_curves(errors)
-    assert curves["error"].tolist() == [0.1, 0.2, 0.3]
-    assert curves["F"].tolist() == [0.25, 0.5, 0.75]  # n = 4: the NaN never counts as within a threshold

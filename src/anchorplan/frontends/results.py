@@ -71,10 +71,10 @@ def replace_folder(folder: str | Path, fill: Callable[[Path], None]) -> Path:
 
 
 def run_side_by_side(tasks: list[Callable[[], object]]) -> None:
-    """Run independent file-writing tasks, one per core where the platform can fork.
+    """Run independent file-writing tasks side by side (forked processes) where the platform can fork.
 
-    Rendering figures is most of the time a design run spends after simulating; the tasks
-    only write files into the staging folder, so a forked child needs nothing sent back.
+    Rendering figures and the report is most of the time a design run spends after simulating;
+    the tasks only write files into the staging folder, so a forked child needs nothing sent back.
     A failing child fails the whole write (and so leaves the old results folder in place).
     """
     import multiprocessing
@@ -137,11 +137,12 @@ def write_results(result: DesignResult, folder: str | Path, figures: bool = True
         tasks = [lambda: write_comparisons(result, staging, figures=figures)]
         if figures:
             tasks.append(lambda: save_design_figures(result, staging))
-        run_side_by_side(tasks)
         if report:
+            # built from the files written above only, so it can run beside the figures
             from anchorplan.frontends.report import write_report
 
-            write_report(staging)
+            tasks.append(lambda: write_report(staging))
+        run_side_by_side(tasks)
         if extra is not None:
             extra(result, staging)
 
