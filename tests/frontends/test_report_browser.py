@@ -1,4 +1,5 @@
-"""report.html of the bundled small-office scenario in a real browser (Playwright + Debian's chromium).
+"""report.html of the bundled small-office scenario (and of a validation) in a real browser
+(Playwright + Debian's chromium).
 
 Run alone with ``python -m pytest tests/frontends/test_report_browser.py``. Skipped where there
 is no chromium unless ``ANCHORPLAN_REQUIRE_BROWSER=1`` (``.ci/run`` sets it, so CI fails instead).
@@ -36,19 +37,30 @@ def folder(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def opened(folder):
-    """The report loaded over file://, with everything the page logged and requested while loading."""
+def browser():
     with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=BROWSER_ARGS)
-        page = browser.new_page(viewport={"width": 1280, "height": 1000})
-        log = {"console": [], "errors": [], "requests": []}
-        page.on("console", lambda message: log["console"].append((message.type, message.text)))
-        page.on("pageerror", lambda error: log["errors"].append(str(error)))
-        page.on("request", lambda request: log["requests"].append(request.url))
-        page.goto((folder / "report.html").as_uri())
-        page.wait_for_selector("body[data-ready=true]", timeout=60_000)
-        yield page, log
-        browser.close()
+        launched = p.chromium.launch(executable_path=CHROMIUM, args=BROWSER_ARGS)
+        yield launched
+        launched.close()
+
+
+def open_report(browser, path):
+    """A page with ``path`` loaded over file://, and everything it logged and requested while loading."""
+    page = browser.new_page(viewport={"width": 1280, "height": 1000})
+    log = {"console": [], "errors": [], "requests": []}
+    page.on("console", lambda message: log["console"].append((message.type, message.text)))
+    page.on("pageerror", lambda error: log["errors"].append(str(error)))
+    page.on("request", lambda request: log["requests"].append(request.url))
+    page.goto(path.as_uri())
+    page.wait_for_selector("body[data-ready=true]", timeout=60_000)
+    return page, log
+
+
+@pytest.fixture(scope="module")
+def opened(browser, folder):
+    page, log = open_report(browser, folder / "report.html")
+    yield page, log
+    page.close()
 
 
 def test_no_page_or_console_errors(opened):
@@ -138,3 +150,17 @@ def test_screenshot_is_not_blank(opened, tmp_path):
     if keep:
         Path(keep).parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(path, keep)
+
+
+def test_validation_report_in_the_browser(browser, tmp_path):
+    out = tmp_path / "static"
+    outcome = CliRunner().invoke(app, ["validate", "paper-static-validation", "--out", str(out), "--no-figures"])
+    assert outcome.exit_code == 0, outcome.output
+    page, log = open_report(browser, out / "report.html")
+    assert log["errors"] == [] and [text for kind, text in log["console"] if kind == "error"] == []
+    assert [url for url in log["requests"] if not url.startswith(("file:", "data:", "blob:"))] == []
+    assert page.locator(".js-plotly-plot").count() == 2  # mean error ± U per point, the 3-D view
+    assert page.locator("#plot-3d canvas").count() >= 1
+    shown = page.evaluate("() => document.getElementById('plot-3d').data.find(d => d.name.endsWith('estimates')).x.length")
+    assert shown == int((pd.read_csv(out / "static_localizations.csv")["source"] == "simulated").sum())
+    page.close()

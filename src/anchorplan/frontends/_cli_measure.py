@@ -198,6 +198,7 @@ def validate(
     experiment: str = typer.Argument(..., help="Experiment YAML file, or a bundled experiment name (e.g. paper-static-validation)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Results folder (default: anchorplan-results/<experiment name>/)."),
     figures: bool = typer.Option(True, "--figures/--no-figures", help="Write PNG figures."),
+    report: bool = typer.Option(True, "--report/--no-report", help="Write report.html (interactive, self-contained)."),
 ) -> None:
     """Compare a measured experiment with the simulator's prediction of it (paper Sec. IV)."""
     from anchorplan.validation import load_experiment, validate as run_validation, write_validation_files
@@ -218,6 +219,10 @@ def validate(
             from anchorplan.frontends._measure_figures import validation_figures
 
             written += validation_figures(result, staging)
+        if report:
+            from anchorplan.frontends.report_validation import write_validation_report
+
+            written.append(write_validation_report(staging))
         targets = {p.name: folder / p.name for p in written}
         refuse_overwriting_inputs(inputs, files={f"--out ({name})": path for name, path in targets.items()})
         folder.mkdir(parents=True, exist_ok=True)
