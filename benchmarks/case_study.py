@@ -23,14 +23,20 @@ import time
 from pathlib import Path
 
 
+#: CPU seconds (user + system) of the last child and the processes it waited for: less sensitive
+#: than wall time to other load on a shared machine.
+LAST_CPU = [0.0]
+
+
 def run_child(command: list[str]) -> tuple[float, float, str]:
-    """Wall time [s], peak RSS [MiB] of that child alone, and its output."""
+    """Wall time [s], peak RSS [MiB] of that child alone, and its output (CPU seconds in LAST_CPU)."""
     start = time.perf_counter()
     with tempfile.TemporaryFile("w+") as output:
         child = subprocess.Popen(command, stdout=output, stderr=subprocess.STDOUT, text=True)
         _, status, usage = os.wait4(child.pid, 0)
         elapsed = time.perf_counter() - start
         child.returncode = os.waitstatus_to_exitcode(status)
+        LAST_CPU[0] = usage.ru_utime + usage.ru_stime
         output.seek(0)
         text = output.read()
     if child.returncode != 0:
@@ -102,17 +108,17 @@ def main() -> None:
         rows = []
         for solver in ["levenberg-marquardt"] + ([] if args.skip_nelder_mead else ["nelder-mead"]):
             elapsed, peak, _ = run_child(exe + ["design", "paper-case-study", "--solver", solver, "--out", str(Path(tmp) / solver)])
-            rows.append((solver, elapsed, peak))
+            rows.append((solver, elapsed, peak, LAST_CPU[0]))
         variants = {}
         for name, flags in (("--no-figures", ["--no-figures"]), ("--no-figures --no-report", ["--no-figures", "--no-report"])):
             variants[name] = run_child(exe + ["design", "paper-case-study", "--solver", "levenberg-marquardt", *flags,
-                                              "--out", str(Path(tmp) / name.replace(" ", "_"))])[:2]
+                                              "--out", str(Path(tmp) / name.replace(" ", "_"))])[:2] + (LAST_CPU[0],)
         print(f"\npaper-case-study end to end (process start to files written; first, cache-warming run {warm:.1f} s):")
-        print(f"{'solver':<40}{'time [s]':>10}{'peak RSS [MiB]':>16}")
-        for solver, elapsed, peak in rows:
-            print(f"{solver + ' (figures, report)':<40}{elapsed:>10.2f}{peak:>16.0f}")
-        for name, (elapsed, peak) in variants.items():
-            print(f"{'levenberg-marquardt, ' + name:<40}{elapsed:>10.2f}{peak:>16.0f}")
+        print(f"{'solver':<44}{'time [s]':>10}{'CPU [s]':>9}{'peak RSS [MiB]':>16}")
+        for solver, elapsed, peak, cpu in rows:
+            print(f"{solver + ' (figures, report)':<44}{elapsed:>10.2f}{cpu:>9.2f}{peak:>16.0f}")
+        for name, (elapsed, peak, cpu) in variants.items():
+            print(f"{'levenberg-marquardt, ' + name:<44}{elapsed:>10.2f}{cpu:>9.2f}{peak:>16.0f}")
         if len(rows) == 2:
             print(f"Nelder-Mead / fast solver time ratio: {rows[1][1] / rows[0][1]:.1f}")
         report_only = variants["--no-figures"][0]

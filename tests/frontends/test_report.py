@@ -139,3 +139,22 @@ def test_paper_tables_beside_the_paper(tmp_path):
     assert first.F == 100 * ours["F_0.6"] and first.F_low == 100 * ours["F_low_0.6"]
     html = (folder / "report.html").read_text(encoding="utf-8")
     assert "Table IV (configuration-1)" in html and "50.5 (43.8, 57.1)" in html
+
+
+def test_a_run_without_figures_never_imports_matplotlib(tmp_path):
+    # importing matplotlib costs ≈ 0.4 s CPU: tables and the report must not need it
+    import subprocess
+    import sys
+
+    script = (
+        "import sys, json, anchorplan as ap\n"
+        f"scenario = ap.Scenario.model_validate(json.loads({json.dumps(json.dumps(SMALL))}))\n"
+        f"ap.write_results(ap.design(scenario), {str(tmp_path / 'out')!r}, figures=False)\n"
+        "print('matplotlib' in sys.modules)\n"
+    )
+    import os
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "False" and (tmp_path / "out" / "report.html").exists()

@@ -132,10 +132,11 @@ def write_results(result: DesignResult, folder: str | Path, figures: bool = True
         if result.placement_search is not None:
             result.placement_search.to_csv(staging / "placement_search.csv", index=False)
         from anchorplan.frontends.comparisons import write_comparisons
-        from anchorplan.frontends.figures import save_design_figures
 
         tasks = [lambda: write_comparisons(result, staging, figures=figures)]
-        if figures:
+        if figures:  # matplotlib is imported only here: a run without figures never loads it
+            from anchorplan.frontends.figures import save_design_figures
+
             tasks.append(lambda: save_design_figures(result, staging))
         if report:
             # built from the files written above only, so it can run beside the figures
