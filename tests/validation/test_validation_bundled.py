@@ -74,7 +74,7 @@ def test_validate_command_writes_every_dynamic_file(tmp_path):
     assert "compatible" in run.output
     names = {p.name for p in out.iterdir()}
     assert names == {"validation.json", "epochs.csv", "waypoints.csv", "paths.csv", "path_fits.csv", "path_points.csv",
-                     "paths.png", "waypoints.png", "errors_vs_time.png", "trajectory.png"}
+                     "paths.png", "waypoints.png", "errors_vs_time.png", "trajectory.png", "report.html"}
     summary = json.loads((out / "validation.json").read_text())
     assert summary["dynamic"]["compatible_paths"] == {"compatible": 2, "compared": 2}
 

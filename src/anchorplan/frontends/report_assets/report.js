@@ -243,7 +243,7 @@
         const td = document.createElement("td");
         const v = value(r, c);
         td.textContent = cellText(v);
-        if (typeof v !== "number") td.className = "text";
+        if (typeof v !== "number") { td.className = "text"; td.title = td.textContent; }  // long warnings: full text on hover
         tr.appendChild(td);
       }
       body.appendChild(tr);
