@@ -28,11 +28,11 @@ from pathlib import Path
 LAST_CPU = [0.0]
 
 
-def run_child(command: list[str]) -> tuple[float, float, str]:
+def run_child(command: list[str], env: dict | None = None) -> tuple[float, float, str]:
     """Wall time [s], peak RSS [MiB] of that child alone, and its output (CPU seconds in LAST_CPU)."""
     start = time.perf_counter()
     with tempfile.TemporaryFile("w+") as output:
-        child = subprocess.Popen(command, stdout=output, stderr=subprocess.STDOUT, text=True)
+        child = subprocess.Popen(command, stdout=output, stderr=subprocess.STDOUT, text=True, env=env)
         _, status, usage = os.wait4(child.pid, 0)
         elapsed = time.perf_counter() - start
         child.returncode = os.waitstatus_to_exitcode(status)
@@ -94,11 +94,34 @@ def report_timings(folder: Path) -> None:
           f"'anchorplan report DIR' process start to file written {process:.2f} s")
 
 
+def compare_with_baseline(baseline_src: Path, tmp: Path, rounds: int = 2) -> None:
+    """This checkout against ``baseline_src``, alternating runs so both see the same machine load."""
+    design = [sys.executable, "-c", "from anchorplan.frontends.cli import main; main()", "design", "paper-case-study",
+              "--solver", "levenberg-marquardt", "--no-resume"]
+    here = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"))
+    there = dict(os.environ, PYTHONPATH=str(baseline_src.resolve()))
+    run_child(design + ["--out", str(tmp / "baseline-warm")], env=there)  # its numba cache
+    results: dict[tuple[str, str], list[tuple[float, float]]] = {}
+    for _ in range(rounds):
+        for flags in ([], ["--no-figures"]):
+            for who, env in (("baseline", there), ("this", here)):
+                elapsed, _, _ = run_child(design + flags + ["--out", str(tmp / f"{who}-{len(flags)}")], env=env)
+                results.setdefault((who, " ".join(flags) or "figures"), []).append((elapsed, LAST_CPU[0]))
+    print(f"\nagainst {baseline_src} (alternating, best of {rounds}; this checkout writes report.html, the baseline none):")
+    print(f"{'run':<26}{'baseline wall / CPU [s]':>26}{'this wall / CPU [s]':>24}{'CPU ratio':>11}")
+    for variant in ("figures", "--no-figures"):
+        before, after = (min(results[(who, variant)]) for who in ("baseline", "this"))
+        cpu_before, cpu_after = (min(c for _, c in results[(who, variant)]) for who in ("baseline", "this"))
+        print(f"{variant:<26}{before[0]:>14.2f} / {cpu_before:<9.2f}{after[0]:>12.2f} / {cpu_after:<9.2f}{cpu_after / cpu_before:>9.2f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="a 1e7-solve sweep instead of 1e8")
     parser.add_argument("--skip-nelder-mead", action="store_true")
     parser.add_argument("--skip-sweep", action="store_true")
+    parser.add_argument("--baseline-src", type=Path, help="a 'src' folder of another checkout (before the change): "
+                        "its fast-solver runs are timed beside this one's, alternating, and compared")
     args = parser.parse_args()
     exe = ["anchorplan"]
     print(f"machine: {os.cpu_count()} CPUs; python {sys.version.split()[0]}")
@@ -126,6 +149,8 @@ def main() -> None:
         print(f"target: < 2.5 s with the fast solver, report included -> {'met' if rows[0][1] < 2.5 else 'NOT met'} "
               f"with figures ({rows[0][1]:.2f} s), {'met' if report_only < 2.5 else 'NOT met'} without ({report_only:.2f} s)")
         report_timings(Path(tmp) / "levenberg-marquardt")
+        if args.baseline_src:
+            compare_with_baseline(args.baseline_src, Path(tmp))
     if args.skip_sweep:
         return
     n_tags = 20_000 if args.quick else 200_000
