@@ -110,11 +110,13 @@ def _plain(values: np.ndarray) -> list:
         out = array.astype(object)
         out[~np.isfinite(array)] = None
         return out.tolist()
+    if array.dtype.kind == "O":  # text columns: a missing cell reads back as NaN
+        return [_cell(value) for value in array.tolist()]
     return array.tolist()
 
 
-def _frame(data: pd.DataFrame) -> dict[str, list]:
-    """A DataFrame as {column: values}, NaN as None."""
+def plain_frame(data: pd.DataFrame) -> dict[str, list]:
+    """A DataFrame as {column: values}, NaN as None: what the reports embed."""
     return {str(column): _plain(data[column].to_numpy()) for column in data.columns}
 
 
@@ -144,8 +146,8 @@ def report_data(folder: ResultsFolder) -> dict[str, Any]:
         for x, y, data in panel.maps:
             n_x, n_y, codes, en = analysis.verdict_grid(data)
             maps.append({"x": x, "y": y, "n_x": _plain(n_x), "n_y": _plain(n_y), "verdict": _plain(codes.astype(int)), "E_n": _plain(en)})
-        comparison.append({"context": analysis.context_label(panel.context), "maps": maps, "mean": _frame(panel.mean)})
-    mean_by = [{"by": by, "panels": [{"context": analysis.context_label(context) or scenario.name, "data": _frame(data)}
+        comparison.append({"context": analysis.context_label(panel.context), "maps": maps, "mean": plain_frame(panel.mean)})
+    mean_by = [{"by": by, "panels": [{"context": analysis.context_label(context) or scenario.name, "data": plain_frame(data)}
                                      for context, data in groups]}
                for by, groups in analysis.mean_error_panels(table)]
     cdf_maps = []
@@ -158,7 +160,7 @@ def report_data(folder: ResultsFolder) -> dict[str, Any]:
         selection = analysis.paper_selection(table, scenario)
         threshold = analysis.PAPER_TABLE_THRESHOLD
         if selection is not None and f"F_{analysis.threshold_label(threshold)}" in table.columns:
-            paper = {"threshold": threshold, "rows": _frame(analysis.paper_tables(*selection))}
+            paper = {"threshold": threshold, "rows": plain_frame(analysis.paper_tables(*selection))}
     varying = analysis.varying_columns(table)
     return {
         "meta": {
@@ -179,7 +181,7 @@ def report_data(folder: ResultsFolder) -> dict[str, Any]:
         "errors": {int(c): _plain(e.to_numpy()) for c, e in per_combination.items()},
         "anchors": anchors,
         "ecdf": ecdf,
-        "coverage_curves": [{"threshold": t, "data": _frame(analysis.coverage_curves(table, t))}
+        "coverage_curves": [{"threshold": t, "data": plain_frame(analysis.coverage_curves(table, t))}
                             for t in target.error_thresholds],
         "comparison": comparison,
         "mean_by": mean_by,

@@ -12,28 +12,14 @@ import json
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
 from anchorplan._errors import InputError
+from anchorplan.frontends._report_data import plain_frame
 from anchorplan.frontends.report import ASSETS, REPORT_NAME, _json_for_script, plotly_js
 
 #: CSV tables embedded when present (``static_localizations.csv`` and ``epochs.csv`` feed the 3-D view).
 TABLES = ("static_points.csv", "static_localizations.csv", "waypoints.csv", "paths.csv", "epochs.csv")
-
-
-def _frame(data: pd.DataFrame) -> dict[str, list]:
-    """{column: values}, NaN as None."""
-    out = {}
-    for column in data.columns:
-        values = data[column].to_numpy()
-        if values.dtype.kind == "f":
-            boxed = values.astype(object)
-            boxed[~np.isfinite(values)] = None
-            out[str(column)] = boxed.tolist()
-        else:
-            out[str(column)] = [None if v is None or (isinstance(v, float) and v != v) else v for v in values.tolist()]
-    return out
 
 
 def validation_report_data(folder: str | Path) -> dict[str, Any]:
@@ -43,7 +29,7 @@ def validation_report_data(folder: str | Path) -> dict[str, Any]:
     if not summary_path.is_file():
         raise InputError("RESULTS_DIR", str(folder), "not a validation results folder: missing validation.json")
     summary = json.loads(summary_path.read_text(encoding="utf-8"))
-    tables = {name.removesuffix(".csv"): _frame(pd.read_csv(folder / name)) for name in TABLES if (folder / name).is_file()}
+    tables = {name.removesuffix(".csv"): plain_frame(pd.read_csv(folder / name)) for name in TABLES if (folder / name).is_file()}
     return {"summary": summary, "tables": tables, "version": _version()}
 
 
