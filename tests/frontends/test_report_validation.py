@@ -48,3 +48,11 @@ def test_validate_no_report_skips_it(tmp_path):
                                        "--no-figures", "--no-report"])
     assert outcome.exit_code == 0, outcome.output
     assert (tmp_path / "v" / "validation.json").exists() and not (tmp_path / "v" / "report.html").exists()
+
+
+def test_report_command_rebuilds_a_validation_report(static_folder):
+    written = (static_folder / "report.html").read_bytes()
+    (static_folder / "report.html").unlink()
+    outcome = CliRunner().invoke(app, ["report", str(static_folder)])
+    assert outcome.exit_code == 0, outcome.output
+    assert (static_folder / "report.html").read_bytes() == written
