@@ -87,6 +87,7 @@ def design(
     seed: Optional[int] = typer.Option(None, "--seed", help="Random seed (overrides the scenario's)."),
     solver: Optional[list[str]] = typer.Option(None, "--solver", help="Solver(s) to use instead of the scenario's."),
     figures: bool = typer.Option(True, "--figures/--no-figures", help="Write PNG figures."),
+    report: bool = typer.Option(True, "--report/--no-report", help="Write report.html (interactive, self-contained)."),
     resume: bool = typer.Option(True, "--resume/--no-resume", help="Keep finished work in <out>.partial/ and reuse it after an interruption."),
 ) -> None:
     """Simulate every combination of a scenario and recommend the optimal one (paper eq. 3-4)."""
@@ -161,7 +162,7 @@ def design(
         stop_bar()
     elapsed = time.perf_counter() - started
     try:
-        write_results(result, folder, figures=figures)
+        write_results(result, folder, figures=figures, report=report)
     except KeyboardInterrupt:
         raise report_interruption(f"[yellow]interrupted[/] while writing: {escape(str(folder))} holds its complete "
                                   "old results or the new ones, never a mix — rerun the same command to finish") from None

@@ -263,6 +263,7 @@ def validate(
         help="Drop invalid measured ranges (empty, NaN, ≤ 0, > 1000 m) and report them per anchor in the notes and "
         "validation.json, instead of stopping at the first.",
     ),
+    report: bool = typer.Option(True, "--report/--no-report", help="Write report.html (interactive, self-contained)."),
 ) -> None:
     """Compare a measured experiment with the simulator's prediction of it (paper Sec. IV)."""
     from anchorplan.validation import load_experiment, validate as run_validation, write_validation_files
@@ -289,6 +290,10 @@ def validate(
             from anchorplan.frontends._measure_figures import validation_figures
 
             written += validation_figures(result, staging)
+        if report:
+            from anchorplan.frontends.report_validation import write_validation_report
+
+            written.append(write_validation_report(staging))
         targets = {p.name: folder / p.name for p in written}
         refuse_overwriting_inputs(inputs, files={f"--out ({name})": path for name, path in targets.items()})
         _place_folder(staging, folder, set(targets))

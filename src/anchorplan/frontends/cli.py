@@ -23,6 +23,7 @@ try:
     import importlib.util
 
     from anchorplan.frontends import _app, _cli_design  # noqa: F401  (_cli_design registers design, example, devices)
+    from anchorplan.frontends import _cli_report  # noqa: F401  (registers report)
     from anchorplan.frontends._app import app
 
     # calibrate / validate (measured data) live in their own module

@@ -22,6 +22,7 @@ import pandas as pd
 import yaml
 
 from anchorplan._fault import fault_point
+from anchorplan._results_writer import register_results_writer
 from anchorplan.pipeline._result import DesignResult
 
 
@@ -239,10 +240,10 @@ def _quiet_on_ctrl_c(task: Callable[[], object]) -> None:
 
 
 def run_side_by_side(tasks: list[Callable[[], object]]) -> None:
-    """Run independent file-writing tasks, one per core where the platform can fork.
+    """Run independent file-writing tasks side by side (forked processes) where the platform can fork.
 
-    Rendering figures is most of the time a design run spends after simulating; the tasks
-    only write files into the staging folder, so a forked child needs nothing sent back.
+    Rendering figures and the report is most of the time a design run spends after simulating;
+    the tasks only write files into the staging folder, so a forked child needs nothing sent back.
     A failing child fails the whole write (and so leaves the old results folder in place).
     """
     import multiprocessing
@@ -270,8 +271,9 @@ def run_side_by_side(tasks: list[Callable[[], object]]) -> None:
         raise RuntimeError(f"writing figures failed in a worker process (exit code {failed[0]})")
 
 
+@register_results_writer
 def write_results(result: DesignResult, folder: str | Path, figures: bool = True,
-                  extra: Callable[[DesignResult, Path], None] | None = None) -> Path:
+                  extra: Callable[[DesignResult, Path], None] | None = None, report: bool = True) -> Path:
     """Write a design run's results folder.
 
     Contents: ``scenario.yaml`` (as resolved, every default filled in, with the seed),
@@ -279,10 +281,15 @@ def write_results(result: DesignResult, folder: str | Path, figures: bool = True
     per combination), ``errors.parquet`` (one row per combination × tag point), ``layouts.csv``
     (every anchor of every arrangement and N), ``placement_search.csv`` (with a searched
     arrangement: every Monte-Carlo-confirmed finalist, screened against simulated) and the PNG
-    figures.
+    figures, and ``report.html`` (:func:`anchorplan.frontends.report.write_report`, built from
+    the files just written, so ``anchorplan report`` rebuilds the same file).
 
     Parameters
     ----------
+    figures : bool
+        Write the PNG figures.
+    report : bool
+        Write ``report.html``.
     extra : callable, optional
         ``extra(result, staging_folder)`` writes further files into the same atomic folder.
     """
@@ -298,11 +305,17 @@ def write_results(result: DesignResult, folder: str | Path, figures: bool = True
         if result.placement_search is not None:
             result.placement_search.to_csv(staging / "placement_search.csv", index=False)
         from anchorplan.frontends.comparisons import write_comparisons
-        from anchorplan.frontends.figures import save_design_figures
 
         tasks = [lambda: write_comparisons(result, staging, figures=figures)]
-        if figures:
+        if figures:  # matplotlib is imported only here: a run without figures never loads it
+            from anchorplan.frontends.figures import save_design_figures
+
             tasks.append(lambda: save_design_figures(result, staging))
+        if report:
+            # built from the files written above only, so it can run beside the figures
+            from anchorplan.frontends.report import write_report
+
+            tasks.append(lambda: write_report(staging))
         run_side_by_side(tasks)
         if extra is not None:
             extra(result, staging)
