@@ -6,11 +6,17 @@ from typing import Literal
 
 import numpy as np
 
-GridLayout = Literal["cell-centres", "inclusive"]
+GridLayout = Literal["cell-centres", "inclusive", "interior"]
 
 
 def grid_axis(low: float, high: float, count: int, layout: GridLayout) -> np.ndarray:
-    """``count`` coordinates [m] on [low, high]: cell centres, or end points included."""
+    """``count`` coordinates [m] on [low, high]: cell centres, end points included, or excluded.
+
+    ``"interior"`` is ``linspace(low, high, count + 2)`` without its two end points: spacing
+    ``(high − low) / (count + 1)``, the first and last point one spacing inside the walls.
+    """
+    if layout == "interior":
+        return np.linspace(low, high, count + 2)[1:-1]
     if layout == "cell-centres":
         step = (high - low) / count
         return low + step * (np.arange(count) + 0.5)
@@ -29,7 +35,9 @@ def tag_grid(
 
     ``"cell-centres"`` splits each axis into ``count`` equal cells and takes their centres
     (a 15 m axis with 6 points gives 1.25, 3.75, …, 13.75 m), so no tag sits on a wall where
-    anchors may be; ``"inclusive"`` spaces ``count`` points from edge to edge.
+    anchors may be; ``"inclusive"`` spaces ``count`` points from edge to edge; ``"interior"``
+    spaces them equally with the walls as the (excluded) end points (15 m, 6 points: 2.14,
+    4.29, …, 12.86 m).
 
     Returns
     -------
@@ -46,6 +54,8 @@ def counts_from_spacing(region_min: np.ndarray, region_max: np.ndarray, spacing:
     lengths = np.asarray(region_max, float) - np.asarray(region_min, float)
     if layout == "cell-centres":
         counts = np.maximum(1, np.round(lengths / spacing)).astype(int)
+    elif layout == "interior":
+        counts = np.maximum(1, np.round(lengths / spacing) - 1).astype(int)
     else:
         counts = np.maximum(1, np.round(lengths / spacing) + 1).astype(int)
     return tuple(int(c) for c in counts)  # type: ignore[return-value]

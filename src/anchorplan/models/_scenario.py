@@ -61,9 +61,10 @@ class TagRegion(_Frozen):
     maximum: Point | None = Field(default=None, description="Region corner, largest x, y, z [m]; default: the domain's.")
     counts: tuple[int, int, int] | None = Field(default=None, description="Grid points along x, y, z [-], each ≥ 1.")
     spacing: PositiveMetres | None = Field(default=None, description="Target grid spacing [m], used when counts is not given.")
-    layout: Literal["cell-centres", "inclusive"] = Field(
+    layout: Literal["cell-centres", "inclusive", "interior"] = Field(
         default="cell-centres",
-        description="'cell-centres': centres of equal cells (no tag on a wall); 'inclusive': edge to edge.",
+        description="'cell-centres': centres of equal cells (no tag on a wall); 'inclusive': edge to edge; "
+        "'interior': equally spaced with the walls as excluded end points.",
     )
     points: tuple[Point, ...] | None = Field(default=None, description="Explicit tag points [m]; replaces the grid.")
 
@@ -222,7 +223,8 @@ class Simulation(_Frozen):
         default="per-pair",
         description="Draw r_bias once per anchor–tag pair (systematic; repeats cannot average it away) or per measurement.",
     )
-    start: Literal["linear", "centroid"] = Field(default="linear", description="Solver start: linear least squares, or the anchors' centroid.")
+    start: Literal["linear", "centroid", "origin", "nearest-anchor"] = Field(
+        default="linear", description="Solver start: linear least squares, the anchors' centroid, the origin (0, 0, 0) [m] or the nearest anchor.")
     bounded: bool = Field(default=False, description="Keep the position search inside the domain box.")
     chunk_size: int = Field(default=2_000_000, ge=1, description="Ranges simulated at once [-]: bounds memory, never changes results.")
 

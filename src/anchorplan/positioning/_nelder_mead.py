@@ -12,16 +12,27 @@ Ties: scipy sorts the simplex with ``numpy.argsort`` (default kind), whose order
 NaN values depends on numpy's sorting network for the CPU. ``argsort_table()`` records, on first use,
 the permutation numpy itself returns for every possible order pattern of four values, so the
 kernel reproduces numpy's tie rules on the machine it runs on.
+
+``variant="fminsearch"`` runs MATLAB's ``fminsearch`` instead (R2006a and later, its
+documented algorithm; the same coefficients and initial simplex): a stable sort that puts NaN
+last, every evaluation of an iteration carried out (the budgets are checked only before an
+iteration, so ``nfev`` may pass ``maxfev`` by up to n + 1), and the tolerances floored at
+``10·eps`` of the best cost and of the best vertex's largest coordinate. ``initial_step`` and
+``zero_step`` set the initial simplex of either (scipy's ``nonzdelt``/``zdelt``, MATLAB's
+``usual_delta``/``zero_term_delta``).
 """
 
 from __future__ import annotations
 
 import functools
 import itertools
+import math
+from typing import Literal
 
 import numpy as np
 from numba import njit, prange
 
+from anchorplan._errors import UnknownNameError
 from anchorplan.positioning._cost import point_cost
 from anchorplan.positioning._multistart import mirror_multistart
 from anchorplan.positioning._result import LocateResult
@@ -31,6 +42,8 @@ N_VERTICES = 4
 CHUNK = 256
 UNLIMITED = np.iinfo(np.int64).max // 2
 _PAIRS = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
+NelderMeadVariant = Literal["scipy", "fminsearch"]
+NELDER_MEAD_VARIANTS: tuple[str, ...] = ("scipy", "fminsearch")
 
 
 @njit(cache=True)
@@ -95,6 +108,40 @@ def _sort_simplex(sim, fsim, scratch_sim, scratch_f, table):
 
 
 @njit(cache=True)
+def _stable_sort_simplex(sim, fsim):
+    """MATLAB's ``sort``: ascending, ties keep their order, NaN after every number."""
+    for j in range(1, N_VERTICES):
+        f = fsim[j]
+        x0, x1, x2 = sim[j, 0], sim[j, 1], sim[j, 2]
+        i = j - 1
+        while i >= 0 and _compare(fsim[i], f) == 2:
+            fsim[i + 1] = fsim[i]
+            for c in range(3):
+                sim[i + 1, c] = sim[i, c]
+            i -= 1
+        fsim[i + 1] = f
+        sim[i + 1, 0], sim[i + 1, 1], sim[i + 1, 2] = x0, x1, x2
+
+
+@njit(cache=True)
+def _matlab_eps(x):
+    """MATLAB's ``eps(x)``: the spacing of doubles at |x| (NaN for a non-finite x)."""
+    if not np.isfinite(x):
+        return np.nan
+    if x == 0.0:
+        return 5e-324
+    _, exponent = math.frexp(abs(x))
+    return math.ldexp(1.0, exponent - 53)
+
+
+@njit(cache=True)
+def _floored(tolerance, x):
+    """``max(tolerance, 10·eps(x))`` with MATLAB's ``max``, which ignores NaN."""
+    floor = 10.0 * _matlab_eps(x)
+    return floor if floor > tolerance else tolerance
+
+
+@njit(cache=True)
 def _solve_one(
     anchors,
     r,
@@ -106,6 +153,9 @@ def _solve_one(
     maxfun,
     xatol,
     fatol,
+    nonzdelt,
+    zdelt,
+    fminsearch,
     table,
     sim,
     fsim,
@@ -118,8 +168,8 @@ def _solve_one(
     chi = 2.0
     psi = 0.5
     sigma = 0.5
-    nonzdelt = 0.05
-    zdelt = 0.00025
+    # fminsearch checks its budgets only before an iteration: inside one it never stops early.
+    cap = UNLIMITED if fminsearch else maxfun
     for c in range(n):
         start = x0[c]
         if has_bounds:
@@ -142,21 +192,29 @@ def _solve_one(
         fsim[j] = np.inf
     nfev = 0
     for j in range(N_VERTICES):
-        if nfev >= maxfun:
+        if nfev >= cap:
             break
         nfev += 1
         fsim[j] = point_cost(sim[j, 0], sim[j, 1], sim[j, 2], anchors, r)
-    _sort_simplex(sim, fsim, scratch_sim, scratch_f, table)
-    _sort_simplex(sim, fsim, scratch_sim, scratch_f, table)
+    if fminsearch:
+        _stable_sort_simplex(sim, fsim)
+    else:
+        _sort_simplex(sim, fsim, scratch_sim, scratch_f, table)
+        _sort_simplex(sim, fsim, scratch_sim, scratch_f, table)
     stale = False
     iterations = 1
     while nfev < maxfun and iterations < maxiter:
+        x_tolerance = xatol
+        f_tolerance = fatol
+        if fminsearch:
+            x_tolerance = _floored(xatol, max(sim[0, 0], max(sim[0, 1], sim[0, 2])))
+            f_tolerance = _floored(fatol, fsim[0])
         small = True
         for j in range(1, N_VERTICES):
             for c in range(n):
-                if not abs(sim[j, c] - sim[0, c]) <= xatol:
+                if not abs(sim[j, c] - sim[0, c]) <= x_tolerance:
                     small = False
-            if not abs(fsim[0] - fsim[j]) <= fatol:
+            if not abs(fsim[0] - fsim[j]) <= f_tolerance:
                 small = False
         if small:
             break
@@ -172,7 +230,7 @@ def _solve_one(
                 xr0 = min(max(xr0, low[0]), high[0])
                 xr1 = min(max(xr1, low[1]), high[1])
                 xr2 = min(max(xr2, low[2]), high[2])
-            if nfev >= maxfun:
+            if nfev >= cap:
                 break
             nfev += 1
             fxr = point_cost(xr0, xr1, xr2, anchors, r)
@@ -184,7 +242,7 @@ def _solve_one(
                     xe0 = min(max(xe0, low[0]), high[0])
                     xe1 = min(max(xe1, low[1]), high[1])
                     xe2 = min(max(xe2, low[2]), high[2])
-                if nfev >= maxfun:
+                if nfev >= cap:
                     break
                 nfev += 1
                 fxe = point_cost(xe0, xe1, xe2, anchors, r)
@@ -213,7 +271,7 @@ def _solve_one(
                         xc0 = min(max(xc0, low[0]), high[0])
                         xc1 = min(max(xc1, low[1]), high[1])
                         xc2 = min(max(xc2, low[2]), high[2])
-                    if nfev >= maxfun:
+                    if nfev >= cap:
                         break
                     nfev += 1
                     fxc = point_cost(xc0, xc1, xc2, anchors, r)
@@ -232,7 +290,7 @@ def _solve_one(
                         xcc0 = min(max(xcc0, low[0]), high[0])
                         xcc1 = min(max(xcc1, low[1]), high[1])
                         xcc2 = min(max(xcc2, low[2]), high[2])
-                    if nfev >= maxfun:
+                    if nfev >= cap:
                         break
                     nfev += 1
                     fxcc = point_cost(xcc0, xcc1, xcc2, anchors, r)
@@ -251,7 +309,7 @@ def _solve_one(
                             if has_bounds:
                                 v = min(max(v, low[c]), high[c])
                             sim[j, c] = v
-                        if nfev >= maxfun:
+                        if nfev >= cap:
                             # scipy has already moved this vertex but keeps its old value.
                             stale = True
                             aborted = True
@@ -262,7 +320,10 @@ def _solve_one(
                         break
             iterations += 1
             break
-        _sort_simplex(sim, fsim, scratch_sim, scratch_f, table)
+        if fminsearch:
+            _stable_sort_simplex(sim, fsim)
+        else:
+            _sort_simplex(sim, fsim, scratch_sim, scratch_f, table)
     for c in range(n):
         point[c] = sim[0, c]
     if stale:
@@ -285,6 +346,9 @@ def _nelder_mead_kernel(
     maxfun,
     xatol,
     fatol,
+    nonzdelt,
+    zdelt,
+    fminsearch,
     table,
     positions,
     converged,
@@ -312,6 +376,9 @@ def _nelder_mead_kernel(
                 maxfun,
                 xatol,
                 fatol,
+                nonzdelt,
+                zdelt,
+                fminsearch,
                 table,
                 sim,
                 fsim,
@@ -350,6 +417,9 @@ def nelder_mead(
     fatol: float = 1e-4,
     maxiter: int | None = None,
     maxfev: int | None = None,
+    initial_step: float = 0.05,
+    zero_step: float = 0.00025,
+    variant: NelderMeadVariant = "scipy",
     multistart: bool = False,
 ) -> LocateResult:
     """Nelder–Mead simplex on the range cost, answer-for-answer equal to scipy's.
@@ -368,7 +438,21 @@ def nelder_mead(
     fatol : float
         Simplex cost-spread tolerance [m²] (scipy default 1e-4).
     maxiter, maxfev : int, optional
-        Iteration and evaluation budgets, with scipy's defaults and rules (600 each for 3-D).
+        Iteration and evaluation budgets, with scipy's defaults and rules (600 each for 3-D,
+        which are also MATLAB's ``MaxIter = MaxFunEvals = 200·n``).
+    initial_step : float
+        Relative size [-] of the initial simplex: vertex k + 1 is the start with coordinate k
+        multiplied by ``1 + initial_step`` (scipy's ``nonzdelt``, MATLAB's ``usual_delta``;
+        both 0.05).
+    zero_step : float
+        Step [m] given instead to a coordinate of the start that is exactly 0 (scipy's
+        ``zdelt``, MATLAB's ``zero_term_delta``; both 0.00025).
+    variant : {"scipy", "fminsearch"}
+        ``"scipy"``: ``scipy.optimize.minimize(method="Nelder-Mead")`` answer for answer.
+        ``"fminsearch"``: MATLAB's ``fminsearch`` (stable sort with NaN last, no stop inside
+        an iteration, tolerances ``max(TolX, 10·eps(max(v₁)))`` and ``max(TolFun,
+        10·eps(f₁))``); with ``bounds`` the trial points are clipped as in the scipy variant
+        (``fminsearch`` itself has no bounds).
     multistart : bool
         Also start from the mirror image of the first answer across the anchors' best-fit plane
         and keep the lower cost (see ``mirror_multistart``); scipy parity is then lost.
@@ -380,7 +464,8 @@ def nelder_mead(
         scipy's ``nit``; ``cost`` [m²] is the objective at the returned vertex.
     """
     anchors, flat, start, box = as_flat_problems(anchor_positions, ranges, initial, bounds)
-    tolerances = {"xatol": xatol, "fatol": fatol, "maxiter": maxiter, "maxfev": maxfev}
+    tolerances = {"xatol": xatol, "fatol": fatol, "maxiter": maxiter, "maxfev": maxfev,
+                  "initial_step": initial_step, "zero_step": zero_step, "variant": variant}
     if multistart:
         return mirror_multistart(nelder_mead, anchors, flat, start, box, **tolerances)
     result, _ = nelder_mead_with_evaluations(anchors, flat, start, box, **tolerances)
@@ -397,8 +482,13 @@ def nelder_mead_with_evaluations(
     fatol: float = 1e-4,
     maxiter: int | None = None,
     maxfev: int | None = None,
+    initial_step: float = 0.05,
+    zero_step: float = 0.00025,
+    variant: NelderMeadVariant = "scipy",
 ) -> tuple[LocateResult, np.ndarray]:
     """``nelder_mead`` on validated flat arrays, also returning scipy's ``nfev`` per solve."""
+    if variant not in NELDER_MEAD_VARIANTS:
+        raise UnknownNameError("variant", variant, list(NELDER_MEAD_VARIANTS))
     iteration_limit, evaluation_limit = _budgets(maxiter, maxfev)
     n_problems = ranges.shape[0]
     positions = np.empty((n_problems, 3))
@@ -419,6 +509,9 @@ def nelder_mead_with_evaluations(
         evaluation_limit,
         float(xatol),
         float(fatol),
+        float(initial_step),
+        float(zero_step),
+        variant == "fminsearch",
         argsort_table(),
         positions,
         converged,

@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike
 from anchorplan._errors import UnknownNameError
 from anchorplan.positioning._validate import as_anchor_positions, as_bounds, as_ranges
 
-START_METHODS: tuple[str, ...] = ("linear", "centroid")
+START_METHODS: tuple[str, ...] = ("linear", "centroid", "origin", "nearest-anchor")
 COPLANAR_TOLERANCE = 1e-9
 """Default ``flatness`` at or below which anchors count as coplanar (collinear likewise)."""
 
@@ -192,7 +192,7 @@ def initial_positions(
         Anchor coordinates.
     ranges : (..., n_anchors) array [m]
         Measured ranges, any leading batch shape.
-    method : {"linear", "centroid"}
+    method : {"linear", "centroid", "origin", "nearest-anchor"}
         ``"linear"`` (default for every solver): linear least-squares trilateration, one
         matrix product for the whole batch. When the anchors are coplanar (``flatness ≤
         rank_tolerance``) it is solved in the plane and the normal component is set to
@@ -200,7 +200,11 @@ def initial_positions(
         the centre of ``bounds``, or without bounds the side holding the coordinate origin (if the
         origin is in the plane: the side the normal's largest component points to, e.g. above
         floor anchors). Collinear anchors are handled the same way across the line.
-        ``"centroid"``: the anchors' centroid, the start of the paper's MATLAB ``fminsearch``.
+        ``"centroid"``: the anchors' centroid, a common start for MATLAB's ``fminsearch``.
+        ``"origin"``: the coordinate origin (``x0 = zeros(3, 1)``), whose zero coordinates
+        give Nelder–Mead its small ``zero_step`` simplex. ``"nearest-anchor"``: the anchor
+        with the shortest measured range (the first such anchor on a tie; the first anchor
+        where a range is NaN).
     bounds : (2, 3) array [m], optional
         Domain box (min corner, max corner); picks the side for coplanar anchors, and the
         start is clipped into it.
@@ -221,6 +225,11 @@ def initial_positions(
         start = _linear_start(anchors, flat, box, rank_tolerance)
     elif method == "centroid":
         start = np.broadcast_to(anchors.mean(axis=0), flat.shape[:1] + (3,)).copy()
+    elif method == "origin":
+        start = np.zeros(flat.shape[:1] + (3,))
+    elif method == "nearest-anchor":
+        # NaN ranges count as infinitely far, so a row of NaN falls back to the first anchor.
+        start = anchors[np.argmin(np.where(np.isnan(flat), np.inf, flat), axis=1)].copy()
     else:
         raise UnknownNameError("initial", method, list(START_METHODS))
     if box is not None:
