@@ -196,8 +196,8 @@ def test_invalid_inputs_name_the_argument(kwargs, message, rng):
 
 
 def test_unknown_start_method():
-    with pytest.raises(UnknownNameError, match="centroid, linear"):
-        locate(np.eye(3), np.ones((2, 3)), initial="origin")
+    with pytest.raises(UnknownNameError, match="centroid, linear, nearest-anchor, origin"):
+        locate(np.eye(3), np.ones((2, 3)), initial="room-centre")
 
 
 def test_range_cost_matches_numpy(rng):
