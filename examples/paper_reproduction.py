@@ -145,6 +145,14 @@ def figure(path: Path, title: str, combinations: pd.DataFrame, reference: pd.Dat
     plt.close(fig)
 
 
+def markdown(table: pd.DataFrame) -> str:
+    """A DataFrame as a Markdown table (booleans as yes/no)."""
+    cells = table.map(lambda v: ("yes" if v else "no") if isinstance(v, (bool, np.bool_)) else str(v))
+    lines = ["| " + " | ".join(table.columns) + " |", "|" + " --- |" * len(table.columns)]
+    lines += ["| " + " | ".join(row) + " |" for row in cells.itertuples(index=False)]
+    return "\n".join(lines) + "\n"
+
+
 def static_validation(starts: tuple[str, ...]) -> pd.DataFrame:
     """The static validation's simulated mean error per start, against the paper's 0.20 m."""
     rows = []
@@ -167,7 +175,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, default=Path("docs/paper-reproduction"))
     parser.add_argument("--quick", action="store_true", help="a handful of variants only")
-    parser.add_argument("--finalists", type=int, default=8, help="variants confirmed with Nelder-Mead")
+    parser.add_argument("--finalists", type=int, default=5, help="best exploration variants confirmed with Nelder-Mead")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     base = base_scenario()
@@ -192,7 +200,8 @@ def main() -> None:
         if args.quick and bias == "per-measurement":
             continue
         explore(grid=grid, start=start, bounded=bounded, bias=bias, sigma_scale=scale)
-    print(f"factorial: {len(rows)} variants in {time.perf_counter() - clock:.0f} s")
+    print(f"factorial: {len(rows)} variants in {time.perf_counter() - clock:.0f} s", flush=True)
+    pd.DataFrame(rows).to_csv(args.out / "variants.csv", index=False)
 
     # Geometry choices on the best few of the factorial.
     leaders = sorted(rows, key=rank_key, reverse=True)[: (2 if args.quick else 6)]
@@ -205,7 +214,8 @@ def main() -> None:
         for order in ("floor-first", "ceiling-first"):
             explore(**{**choices, "corner_order": order})
         explore(**{**choices, "fusion": "mean-range"})
-    print(f"exploration: {len(rows)} variants in {time.perf_counter() - clock:.0f} s")
+    print(f"exploration: {len(rows)} variants in {time.perf_counter() - clock:.0f} s", flush=True)
+    pd.DataFrame(rows).to_csv(args.out / "variants.csv", index=False)
 
     # Nelder-Mead on the finalists, the bundled scenario and the start points a MATLAB user writes.
     ranked = [r["variant"] for r in sorted(rows, key=rank_key, reverse=True)]
@@ -221,6 +231,8 @@ def main() -> None:
             row, combinations, _ = run(label, vary(base, **choices))
             row["stage"] = f"Nelder-Mead ({nm_variant})"
             rows.append(row)
+            pd.DataFrame(rows).to_csv(args.out / "variants.csv", index=False)
+            print(f"  {row['stage']}: {label}: {row['within']} within", flush=True)
             if label == label_of() and nm_variant == "scipy":
                 bundled_nm = combinations
             ours = our_tables(combinations)
@@ -249,8 +261,8 @@ def main() -> None:
                   "Written by `python examples/paper_reproduction.py`. `within`: cells (of 54) whose F(0.6 m) lies in "
                   "the paper's printed 95 % limits; per table and device of 9; findings as "
                   "`anchorplan.analysis._paper_tables` tests them.\n\n## Nelder–Mead finalists\n\n")
-        out.write(nm.to_markdown(index=False) + "\n\n## Exploration with Levenberg–Marquardt (best first)\n\n")
-        out.write(lm.to_markdown(index=False) + "\n")
+        out.write(markdown(nm) + "\n## Exploration with Levenberg–Marquardt (best first)\n\n")
+        out.write(markdown(lm))
     static = static_validation(STARTS)
     static.to_csv(args.out / "static-validation.csv", index=False)
     with pd.option_context("display.width", 250, "display.max_columns", 30, "display.max_colwidth", 70):
