@@ -18,9 +18,10 @@ variant against Tables IV–V and the four findings of Section V-B
 4. the static validation (``paper-static-validation``, Table I, Fig. 6) with the same starts.
 
 Writes into ``--out``: ``variants.csv`` / ``variants.md`` (every variant's score),
-``finalists_F.csv`` (F per cell of every Nelder–Mead finalist), ``static-validation.csv`` and
-the figures ``F-against-N_<variant>.png`` (the paper's F(0.6 m) against N beside ours).
-About 5 minutes on 2 cores.
+``finalists_F.csv`` (F per cell of every Nelder–Mead finalist) and ``static-validation.csv``;
+into ``--figures`` the figures ``paper-reproduction_F-against-N_<variant>.png`` (the paper's
+F(0.6 m) against N beside ours, per configuration and device). About 630 s of CPU time: 5–6
+minutes on 2 quiet cores (on a loaded machine proportionally longer).
 """
 
 from __future__ import annotations
@@ -174,10 +175,12 @@ def static_validation(starts: tuple[str, ...]) -> pd.DataFrame:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, default=Path("docs/paper-reproduction"))
+    parser.add_argument("--figures", type=Path, default=Path("docs/img"), help="where the F-against-N figures go")
     parser.add_argument("--quick", action="store_true", help="a handful of variants only")
     parser.add_argument("--finalists", type=int, default=5, help="best exploration variants confirmed with Nelder-Mead")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
+    args.figures.mkdir(parents=True, exist_ok=True)
     base = base_scenario()
     clock = time.perf_counter()
     rows: list[dict] = []
@@ -244,7 +247,7 @@ def main() -> None:
                                                 "F_paper [%]": [c[0] for c in PAPER_TABLES[configuration][device]]}))
             stem = "bundled" if label == label_of() else f"finalist-{finalists.index(label)}"
             if nm_variant == "fminsearch":
-                figure(args.out / f"F-against-N_{stem}.png", f"{label} · Nelder-Mead ({nm_variant}) · "
+                figure(args.figures / f"paper-reproduction_F-against-N_{stem}.png", f"{label} · Nelder-Mead ({nm_variant}) · "
                        f"{row['within']}/54 cells within the paper's limits", combinations, bundled_nm)
     print(f"Nelder-Mead finalists: {len(finalists)} x 2 in {time.perf_counter() - clock:.0f} s")
 

@@ -114,3 +114,19 @@ def test_paper_score_counts_cells_of_a_run():
     score = paper_score(run)
     assert score["within"] == expected and score["IV DecaWave"] == 1 and score["IV Ubisense"] == 1
     assert our_tables(run)["configuration-2"]["Ubisense"] == pytest.approx(np.full(9, 50.0))
+
+
+def test_as_published_scenario_is_bundled_and_listed():
+    from typer.testing import CliRunner
+
+    import anchorplan as ap
+    from anchorplan.frontends.cli import app
+
+    scenario = ap.load_scenario("paper-case-study-as-published")
+    assert scenario.tag_region.layout == "inclusive" and scenario.simulation.start == "centroid"
+    assert scenario.simulation.solvers == ("nelder-mead",) and not scenario.simulation.bounded
+    assert len(ap.pipeline.tag_positions(scenario)) == 216
+    listing = CliRunner().invoke(app, ["example"])
+    assert listing.exit_code == 0
+    names = {match.group(1) for match in re.finditer(r"^\W*([a-z][a-z0-9-]+)\s", listing.output, re.MULTILINE)}
+    assert {"paper-case-study", "paper-case-study-as-published"} <= names
