@@ -20,8 +20,8 @@ variant against Tables IV–V and the four findings of Section V-B
 Writes into ``--out``: ``variants.csv`` / ``variants.md`` (every variant's score),
 ``finalists_F.csv`` (F per cell of every Nelder–Mead finalist) and ``static-validation.csv``;
 into ``--figures`` the figures ``paper-reproduction_F-against-N_<variant>.png`` (the paper's
-F(0.6 m) against N beside ours, per configuration and device). About 630 s of CPU time: 5–6
-minutes on 2 quiet cores (on a loaded machine proportionally longer).
+F(0.6 m) against N beside ours, per configuration and device). About 580 s of CPU time: 5–6
+minutes on 2 idle cores (30 minutes on a shared machine with a load average of 10–15).
 """
 
 from __future__ import annotations
