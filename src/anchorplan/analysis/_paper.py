@@ -20,6 +20,37 @@ from anchorplan.pipeline._paper_configurations import (
 from anchorplan.pipeline._score import threshold_label
 
 
+#: What the paper's Section V-B reports, quoted for the side-by-side report (reference text).
+PAPER_FINDINGS: tuple[str, ...] = (
+    "Configuration 2 wins with few anchors (for 4 and 5 anchors with DecaWave, 4 to 6 with BeSpoon and "
+    "Ubisense); with more anchors (> 7) the two configurations are compatible.",
+    "Configuration 1 improves monotonically with the number of anchors, for every device; a mean error of "
+    "about 30 cm needs seven anchors.",
+    "Configuration 2 is scarcely affected by the number of anchors: its result with four anchors is compatible "
+    "with those up to 10 (DecaWave) and 11 anchors (BeSpoon, Ubisense).",
+    "Ubisense is the worst device: in configuration 1 always worse than DecaWave and BeSpoon, which are "
+    "compatible from 6 anchors on; in configuration 2 DecaWave and BeSpoon are always compatible and Ubisense "
+    "is compatible with them for 4 to 9 anchors.",
+)
+
+#: The paper's Finding 1 per device: the anchor counts at which configuration 2 is better (reference text).
+PAPER_CONFIGURATION_2_WINS: dict[str, str] = {"DecaWave": "4–5", "BeSpoon": "4–6", "Ubisense": "4–6"}
+
+#: The paper's Finding 4 per configuration: the anchor counts at which devices are compatible (reference text).
+PAPER_DEVICE_COMPATIBILITY: dict[str, dict[str, str]] = {
+    "configuration-1": {"DecaWave–BeSpoon": "6–12", "Ubisense–others": "none"},
+    "configuration-2": {"DecaWave–BeSpoon": "4–12", "Ubisense–others": "4–9"},
+}
+
+#: The paper's Finding 3 per device: configuration 2 with 4 anchors is compatible up to this N (reference).
+PAPER_FLAT_UP_TO: dict[str, int] = {"DecaWave": 10, "BeSpoon": 11, "Ubisense": 11}
+
+
+#: The paper's example of Finding 2: a mean error of about this much [m] needs this many anchors.
+PAPER_EXAMPLE_MEAN_ERROR = 0.30
+PAPER_EXAMPLE_ANCHORS = 7
+
+
 def is_paper_case_study(scenario: Scenario) -> bool:
     """Whether a scenario is the paper's Section V study: named so, or configurations 1 and 2 with the three presets."""
     strategies = {arrangement.strategy for arrangement in scenario.arrangements}
