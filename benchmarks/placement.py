@@ -190,15 +190,54 @@ def gap_study(n_instances: int) -> None:
           f"best found by: {wins}")
 
 
+def end_to_end() -> None:
+    """`anchorplan design paper-case-study-optimized` as a user runs it (process start to files
+    written, figures and report included), beside the fixed-pattern case study with the same
+    solver in the same run; numba's cache is warmed by a first, untimed run of each."""
+    import os
+    import resource
+    import subprocess
+    import sys
+    import tempfile
+
+    def run(arguments: list[str], folder: str) -> tuple[float, float]:
+        command = [sys.executable, "-c", "from anchorplan.frontends.cli import main; main()", "design", *arguments,
+                   "--out", folder, "--no-resume"]
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        start = time.perf_counter()
+        subprocess.run(command, check=True, capture_output=True, env={**os.environ, "PYTHONWARNINGS": "ignore"})
+        wall = time.perf_counter() - start
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+    print("\n## end to end (process start to files written, figures and report included)")
+    with tempfile.TemporaryDirectory() as scratch:
+        rows = []
+        for label, arguments in (("paper-case-study, levenberg-marquardt", ["paper-case-study", "--solver",
+                                                                             "levenberg-marquardt"]),
+                                 ("paper-case-study-optimized", ["paper-case-study-optimized"])):
+            run(arguments, f"{scratch}/warm")
+            wall, cpu = run(arguments, f"{scratch}/timed")
+            rows.append((label, wall, cpu))
+            print(f"{label:40s} {wall:7.1f} s wall {cpu:7.1f} s CPU")
+        print(f"optimized / fixed patterns: {rows[1][1] / rows[0][1]:.1f} x wall, {rows[1][2] / rows[0][2]:.1f} x CPU "
+              f"(target: optimized < 60 s wall)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="smaller runs (smoke test)")
+    parser.add_argument("--end-to-end", action="store_true", help="only the end-to-end run of paper-case-study-optimized")
     args = parser.parse_args()
+    if args.end_to_end:
+        end_to_end()
+        return
     tags = tag_grid(np.zeros(3), ROOM, (6, 6, 6))
     candidates, labels = paper_candidates()
     screen_throughput(20_000 if args.quick else 100_000, 1_000 if args.quick else 5_000, tags, candidates)
     search_times(tags, candidates, labels, [4, 8] if args.quick else list(range(4, 13)))
     gap_study(4 if args.quick else 20)
+    end_to_end()
 
 
 if __name__ == "__main__":
