@@ -47,7 +47,10 @@ def mirror_across_anchor_plane(
     plane = anchor_plane(anchor_positions)
     points = np.asarray(positions, dtype=np.float64)
     normal = plane.axes[2]
-    heights = (points - plane.centroid) @ normal
+    offsets = points - plane.centroid
+    # Written out term by term, not ``offsets @ normal``: BLAS picks another kernel (and another
+    # rounding) for a single point than for a batch, and results must not depend on batching.
+    heights = offsets[..., 0] * normal[0] + offsets[..., 1] * normal[1] + offsets[..., 2] * normal[2]
     mirrored = points - 2.0 * heights[..., None] * normal
     if bounds is not None:
         mirrored = np.clip(mirrored, bounds[0], bounds[1])
