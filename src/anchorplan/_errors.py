@@ -2,7 +2,38 @@
 
 from __future__ import annotations
 
+import reprlib
 from typing import Any
+
+#: Longest shown value, field and reason [characters]: a refused 250 MB value must not become a
+#: 250 MB error line.
+SHOWN_LENGTH = 100
+REASON_LENGTH = 400
+
+_SHORT = reprlib.Repr()
+_SHORT.maxstring = _SHORT.maxother = _SHORT.maxlong = SHOWN_LENGTH
+_SHORT.maxlist = _SHORT.maxtuple = _SHORT.maxdict = _SHORT.maxset = 8
+_SHORT.maxlevel = 3
+
+
+def shorten(text: str, limit: int = SHOWN_LENGTH) -> str:
+    """``text`` cut to ``limit`` characters, an ellipsis marking the cut."""
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def shown_value(value: Any) -> str:
+    """A bounded ``repr`` of ``value``: never longer than :data:`SHOWN_LENGTH`, never slow.
+
+    ``reprlib`` stops at a few items per level, so even a huge or deeply nested value costs
+    little to show.
+    """
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 256:
+        return f"<integer of about {int(value.bit_length() * 0.30103)} digits>"
+    if isinstance(value, str):
+        text = repr(value[: SHOWN_LENGTH + 1])
+    else:
+        text = _SHORT.repr(value)
+    return shorten(text)
 
 
 class InputError(ValueError):
@@ -29,9 +60,11 @@ class InputError(ValueError):
 
     @property
     def message(self) -> str:
-        where = f"{self.source}: " if self.source else ""
-        shown = "" if self.value is None else f" = {self.value!r}"
-        return f"{where}{self.field}{shown}: {self.reason}"
+        """One line: ``source: field = value: reason``, each part bounded in length."""
+        where = f"{shorten(str(self.source), 2 * SHOWN_LENGTH)}: " if self.source else ""
+        shown = "" if self.value is None else f" = {shown_value(self.value)}"
+        reason = shorten(" ".join(str(self.reason).split()), REASON_LENGTH)
+        return f"{where}{shorten(str(self.field))}{shown}: {reason}"
 
 
 class UnknownNameError(InputError):

@@ -11,9 +11,29 @@ from pydantic_core import PydanticUndefined
 from anchorplan.models import DeviceModel, Scenario
 
 
+def _strip_annotated(text: str) -> str:
+    """``Annotated[float, Strict(), Gt(0)]`` → ``float``: constraints are in the description."""
+    while (start := text.find("Annotated[")) >= 0:
+        depth, comma, position = 0, -1, start + len("Annotated[")
+        for position in range(position, len(text)):
+            char = text[position]
+            if char == "[" or char == "(":
+                depth += 1
+            elif char == "]" or char == ")":
+                if depth == 0:
+                    break
+                depth -= 1
+            elif char == "," and depth == 0 and comma < 0:
+                comma = position
+        inner = text[start + len("Annotated["): comma if comma >= 0 else position]
+        text = text[:start] + inner + text[position + 1:]
+    return text
+
+
 def _type_name(annotation: Any) -> str:
     text = repr(annotation) if not isinstance(annotation, type) else annotation.__name__
-    for noise in ("typing.", "anchorplan.models._scenario.", "anchorplan.models._device.", "Annotated[", ", FieldInfo(annotation=NoneType, required=True, metadata=[Gt(gt=0.0)])]", ", FieldInfo(annotation=NoneType, required=True, metadata=[Ge(ge=0.0)])]"):
+    text = _strip_annotated(text)
+    for noise in ("typing.", "anchorplan.models._scenario.", "anchorplan.models._device."):
         text = text.replace(noise, "")
     return text.replace("NoneType", "None").replace("|", "or")
 

@@ -55,7 +55,7 @@ class BundledFiles(Generic[ModelT]):
         """
         path = Path(source)
         if path.suffix.lower() in (".yaml", ".yml") or path.exists():
-            if not path.is_file():
+            if not path.exists():
                 raise InputError(self.kind, str(source), "no such file")
             return load_yaml_model(self.model, path)
         if str(source) in self.names():

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-NonNegativeMetres = Annotated[float, Field(ge=0.0)]
+from anchorplan.models._types import NonNegativeMetres, Real
 
 
 class DeviceModel(BaseModel):
@@ -22,7 +22,7 @@ class DeviceModel(BaseModel):
        deviation ``sigma(r_ideal)``, piecewise constant over ``sigma_bin_edges``.
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     name: str = Field(description="Device identifier, e.g. 'decawave-trek1000'.")
     description: str = Field(default="", description="Free text: what device, which conditions.")
@@ -36,9 +36,11 @@ class DeviceModel(BaseModel):
         description="Repeatability σ [m] per distance bin; n_bins values. Beyond the last edge "
         "the last σ is used and the run reports a warning."
     )
-    bias_offset: float = Field(default=0.0, description="Affine bias offset [m] added to every range.")
-    bias_scale: float = Field(
-        default=0.0, description="Affine bias scale [-]: ranges gain bias_scale × r_ideal [m]."
+    bias_offset: Real = Field(default=0.0, description="Affine bias offset [m] added to every range.")
+    bias_scale: Real = Field(
+        default=0.0,
+        description="Affine bias scale [-]: ranges gain bias_scale × r_ideal [m]; > −1, or biased "
+        "ranges would shrink with distance and turn negative.",
     )
     source: str = Field(default="", description="Where the numbers come from (citation, file, fit).")
     calibration: dict[str, Any] | None = Field(
@@ -46,6 +48,16 @@ class DeviceModel(BaseModel):
         description="Fit report written by `anchorplan calibrate`: confidence intervals [m], "
         "sample counts, outliers dropped. Informative only; the simulator ignores it.",
     )
+
+    @field_validator("bias_scale")
+    @classmethod
+    def _ranges_grow(cls, scale: float) -> float:
+        if scale <= -1.0:
+            raise ValueError(
+                f"must be > -1: with {scale:g} the biased range (1 + bias_scale)·r + bias_offset "
+                "shrinks as the distance r grows, and is negative for every distance beyond the offset"
+            )
+        return scale
 
     @model_validator(mode="after")
     def _check_bins(self) -> "DeviceModel":

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import (
@@ -16,13 +16,11 @@ from pydantic import (
 
 from anchorplan.geometry import WALLS, in_plane_axes
 from anchorplan.models._device import DeviceModel
-
-PositiveMetres = Annotated[float, Field(gt=0.0)]
-Point = tuple[float, float, float]
+from anchorplan.models._types import Coordinate, Flag, Integer, NonNegative, Point, PositiveMetres, Real
 
 
 class _Frozen(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 class Domain(_Frozen):
@@ -59,7 +57,7 @@ class TagRegion(_Frozen):
 
     minimum: Point | None = Field(default=None, description="Region corner, smallest x, y, z [m]; default: the domain's.")
     maximum: Point | None = Field(default=None, description="Region corner, largest x, y, z [m]; default: the domain's.")
-    counts: tuple[int, int, int] | None = Field(default=None, description="Grid points along x, y, z [-], each ≥ 1.")
+    counts: tuple[Integer, Integer, Integer] | None = Field(default=None, description="Grid points along x, y, z [-], each ≥ 1.")
     spacing: PositiveMetres | None = Field(default=None, description="Target grid spacing [m], used when counts is not given.")
     layout: Literal["cell-centres", "inclusive"] = Field(
         default="cell-centres",
@@ -90,11 +88,11 @@ class PlaneArea(_Frozen):
         description="Face of the box: the walls x-min, x-max, y-min, y-max; floor (z-min) and ceiling "
         "(z-max) only where anchors may be mounted there."
     )
-    extent: dict[Literal["x", "y", "z"], tuple[float, float]] = Field(
+    extent: dict[Literal["x", "y", "z"], tuple[Coordinate, Coordinate]] = Field(
         default_factory=dict,
         description="{axis: [low, high]} [m] for the face's two in-plane axes; a missing axis spans the face.",
     )
-    counts: tuple[int, int] | None = Field(
+    counts: tuple[Integer, Integer] | None = Field(
         default=None, description="Grid points along the two in-plane axes (x before y before z) [-], edges included."
     )
     spacing: PositiveMetres | None = Field(default=None, description="Target grid spacing [m] when counts is not given (default 1 m).")
@@ -142,8 +140,8 @@ class Arrangement(_Frozen):
 class AnchorCount(_Frozen):
     """How many anchors to try."""
 
-    minimum: int = Field(default=4, ge=1, description="Least number of anchors [-]; 4 for 3-D.")
-    maximum: int = Field(ge=1, description="Largest number of anchors available [-].")
+    minimum: Integer = Field(default=4, ge=1, description="Least number of anchors [-]; 4 for 3-D.")
+    maximum: Integer = Field(ge=1, description="Largest number of anchors available [-].")
 
     @model_validator(mode="after")
     def _ordered(self) -> "AnchorCount":
@@ -154,9 +152,10 @@ class AnchorCount(_Frozen):
         return self
 
     @property
-    def values(self) -> list[int]:
-        """Every anchor count from minimum to maximum."""
-        return list(range(self.minimum, self.maximum + 1))
+    def values(self) -> range:
+        """Every anchor count from minimum to maximum (lazy: an absurd maximum costs nothing here;
+        ``anchorplan.pipeline`` refuses it before iterating)."""
+        return range(self.minimum, self.maximum + 1)
 
 
 def _default_cdf_thresholds() -> tuple[float, ...]:
@@ -169,14 +168,14 @@ class Target(_Frozen):
     error_thresholds: tuple[PositiveMetres, ...] = Field(
         default=(0.3,), min_length=1, description="Error threshold(s) ε_th [m], each > 0; the first drives the headline answer."
     )
-    coverage: float = Field(default=0.9, gt=0.0, le=1.0, description="Required F(ε_th) [-], in (0, 1]; the paper uses 0.9.")
+    coverage: Real = Field(default=0.9, gt=0.0, le=1.0, description="Required F(ε_th) [-], in (0, 1]; the paper uses 0.9.")
     cdf_thresholds: tuple[PositiveMetres, ...] = Field(
         default_factory=_default_cdf_thresholds, min_length=1, description="Thresholds [m] at which every ECDF is reported (CDF maps)."
     )
     confidence_limits: Literal["greenwood", "wilson"] = Field(
         default="greenwood", description="ECDF confidence limits: 'greenwood' (normal approximation, as the paper's tables) or 'wilson'."
     )
-    confidence: float = Field(default=0.95, gt=0.0, lt=1.0, description="Confidence level of the ECDF limits [-].")
+    confidence: Real = Field(default=0.95, gt=0.0, lt=1.0, description="Confidence level of the ECDF limits [-].")
 
 
 class Energy(_Frozen):
@@ -191,10 +190,10 @@ class Energy(_Frozen):
         default="anchors",
         description="What eq. (3) minimises: 'anchors' (E_c ∝ number of anchors, the paper's), 'energy' or 'time' of one localization.",
     )
-    anchor_energy: float = Field(default=1.0e-3, ge=0.0, description="Energy per anchor per localization [J], whatever the repeats (wake-up, synchronisation).")
-    range_energy: float = Field(default=5.0e-4, ge=0.0, description="Energy of one two-way ranging exchange [J], tag and anchor together.")
-    range_time: float = Field(default=3.0e-3, ge=0.0, description="Duration of one two-way ranging exchange [s]; exchanges run one after another.")
-    overhead_time: float = Field(default=0.0, ge=0.0, description="Fixed time per localization [s] (solve, report).")
+    anchor_energy: NonNegative = Field(default=1.0e-3, ge=0.0, description="Energy per anchor per localization [J], whatever the repeats (wake-up, synchronisation).")
+    range_energy: NonNegative = Field(default=5.0e-4, ge=0.0, description="Energy of one two-way ranging exchange [J], tag and anchor together.")
+    range_time: NonNegative = Field(default=3.0e-3, ge=0.0, description="Duration of one two-way ranging exchange [s]; exchanges run one after another.")
+    overhead_time: NonNegative = Field(default=0.0, ge=0.0, description="Fixed time per localization [s] (solve, report).")
 
     def localization_energy(self, n_anchors: int, n_repeats: int) -> float:
         """Energy of one localization [J]: N·(anchor_energy + repeats·range_energy)."""
@@ -208,7 +207,7 @@ class Energy(_Frozen):
 class Simulation(_Frozen):
     """How ranges are simulated, fused and solved."""
 
-    repeats: tuple[int, ...] = Field(default=(100,), min_length=1, description="Repeated measurements per anchor–tag ranging [-]; several values are several combinations.")
+    repeats: tuple[Integer, ...] = Field(default=(100,), min_length=1, description="Repeated measurements per anchor–tag ranging [-]; several values are several combinations.")
     fusion: tuple[Literal["mean-position", "mean-range"], ...] = Field(
         default=("mean-position",), min_length=1,
         description="How repeats make one localization: 'mean-position' (solve each, average positions; the paper's) or 'mean-range'.",
@@ -223,8 +222,8 @@ class Simulation(_Frozen):
         description="Draw r_bias once per anchor–tag pair (systematic; repeats cannot average it away) or per measurement.",
     )
     start: Literal["linear", "centroid"] = Field(default="linear", description="Solver start: linear least squares, or the anchors' centroid.")
-    bounded: bool = Field(default=False, description="Keep the position search inside the domain box.")
-    chunk_size: int = Field(default=2_000_000, ge=1, description="Ranges simulated at once [-]: bounds memory, never changes results.")
+    bounded: Flag = Field(default=False, description="Keep the position search inside the domain box.")
+    chunk_size: Integer = Field(default=2_000_000, ge=1, description="Ranges simulated at once [-]: bounds memory, never changes results.")
 
     @field_validator("repeats")
     @classmethod
@@ -256,7 +255,7 @@ class Scenario(_Frozen):
     )
     simulation: Simulation = Field(default_factory=Simulation, description="Ranging, fusion and solving.")
     energy: Energy = Field(default_factory=Energy, description="Energy and time parameters.")
-    seed: int | None = Field(default=None, ge=0, description="Random seed; none: fresh entropy, recorded in the results.")
+    seed: Integer | None = Field(default=None, ge=0, description="Random seed; none: fresh entropy, recorded in the results.")
 
     @field_validator("devices", mode="before")
     @classmethod

@@ -1,0 +1,34 @@
+"""Field types shared by every model: strict (no strings or booleans taken as numbers) and finite.
+
+YAML gives ``true`` and ``"10"`` as readily as ``10``; pydantic's lax mode would turn them into
+numbers without a word, and would take ``.inf`` / ``.nan`` as floats. Every numeric field of
+the scenario and device models uses these types instead, so such values are refused by name.
+A field that may be infinite says so in its description and uses a plain ``float``.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from pydantic import AllowInfNan, Field, Strict
+
+#: Largest coordinate or length [m] a scenario may hold: an indoor tool never needs more, and
+#: it keeps sums of coordinates (corners, grid lines) far from float overflow.
+MAX_COORDINATE = 1.0e6
+
+#: A finite real number; integers are accepted (YAML writes ``3`` for 3.0), booleans and strings not.
+Real = Annotated[float, Strict(), AllowInfNan(False)]
+#: An integer; booleans, strings and floats (even ``4.0``) are refused.
+Integer = Annotated[int, Strict()]
+#: A boolean: only ``true`` / ``false``, not ``1`` or ``"yes"``.
+Flag = Annotated[bool, Strict()]
+#: A coordinate [m], finite and within ± :data:`MAX_COORDINATE`.
+Coordinate = Annotated[Real, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
+#: A length [m] > 0, at most :data:`MAX_COORDINATE`.
+PositiveMetres = Annotated[Real, Field(gt=0.0, le=MAX_COORDINATE)]
+#: A finite quantity ≥ 0 (energy [J], time [s], length [m]).
+NonNegative = Annotated[Real, Field(ge=0.0)]
+#: A length [m] ≥ 0.
+NonNegativeMetres = NonNegative
+#: A point (x, y, z) [m].
+Point = tuple[Coordinate, Coordinate, Coordinate]
