@@ -1,8 +1,8 @@
 """Geometry: the box domain, anchor planes and candidate grids, tag grids, weak-geometry checks."""
 
 from anchorplan.geometry._checks import are_coplanar, outside_hull, planarity
-from anchorplan.geometry._planes import PLANES, WALLS, in_plane_axes, on_plane, plane_grid
-from anchorplan.geometry._tags import counts_from_spacing, grid_axis, tag_grid
+from anchorplan.geometry._planes import PLANES, WALLS, in_plane_axes, on_plane, plane_grid, plane_grid_counts
+from anchorplan.geometry._tags import counts_from_spacing, grid_axis, spacing_counts, tag_grid
 
 __all__ = [
     "PLANES",
@@ -15,5 +15,7 @@ __all__ = [
     "outside_hull",
     "planarity",
     "plane_grid",
+    "plane_grid_counts",
+    "spacing_counts",
     "tag_grid",
 ]

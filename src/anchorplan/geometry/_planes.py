@@ -32,6 +32,32 @@ def plane_coordinate(plane: str, domain_min: np.ndarray, domain_max: np.ndarray)
     return float((domain_min, domain_max)[side][normal])
 
 
+def plane_grid_counts(
+    plane: str,
+    domain_min: np.ndarray,
+    domain_max: np.ndarray,
+    extent: dict[str, tuple[float, float]] | None = None,
+    counts: tuple[int, int] | None = None,
+    spacing: float | None = None,
+) -> tuple[float, float]:
+    """Points of :func:`plane_grid` along its two in-plane axes, as floats [-].
+
+    Floats, so that an absurd spacing (1e-300 m) is measured — possibly as ``inf`` — and can be
+    refused before anything is allocated. Parameters as :func:`plane_grid`.
+    """
+    extent = extent or {}
+    numbers = []
+    for i, axis in enumerate(in_plane_axes(plane)):
+        index = AXES.index(axis)
+        low, high = extent.get(axis, (domain_min[index], domain_max[index]))
+        if counts is not None:
+            numbers.append(float(counts[i]) if counts[i] < 1e300 else float("inf"))
+        else:
+            with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+                numbers.append(float(np.round((high - low) / (spacing or 1.0))) + 1.0)
+    return numbers[0], numbers[1]
+
+
 def plane_grid(
     plane: str,
     domain_min: np.ndarray,
@@ -65,13 +91,11 @@ def plane_grid(
     extent = extent or {}
     axes = in_plane_axes(plane)
     lines = []
+    numbers = plane_grid_counts(plane, domain_min, domain_max, extent, counts, spacing)
     for i, axis in enumerate(axes):
         index = AXES.index(axis)
         low, high = extent.get(axis, (domain_min[index], domain_max[index]))
-        if counts is not None:
-            n = counts[i]
-        else:
-            n = int(round((high - low) / (spacing or 1.0))) + 1
+        n = int(numbers[i])
         lines.append(np.linspace(low, high, n) if n > 1 else np.array([(low + high) / 2.0]))
     u, v = np.meshgrid(lines[0], lines[1], indexing="ij")
     points = np.empty((u.size, 3))

@@ -40,12 +40,19 @@ def tag_grid(
     return np.stack([g.ravel() for g in grid], axis=-1)
 
 
+def spacing_counts(region_min: np.ndarray, region_max: np.ndarray, spacing: float,
+                   layout: GridLayout = "cell-centres") -> np.ndarray:
+    """Points per axis for a target spacing [m], as floats (3,) [-] (at least one per axis).
+
+    Floats, so that a tiny spacing is measured (possibly as ``inf``) before anything is allocated.
+    """
+    lengths = np.asarray(region_max, float) - np.asarray(region_min, float)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        steps = np.round(lengths / spacing)
+    return np.maximum(1.0, steps if layout == "cell-centres" else steps + 1.0)
+
+
 def counts_from_spacing(region_min: np.ndarray, region_max: np.ndarray, spacing: float,
                         layout: GridLayout = "cell-centres") -> tuple[int, int, int]:
     """Points per axis for a target spacing [m] (at least one per axis)."""
-    lengths = np.asarray(region_max, float) - np.asarray(region_min, float)
-    if layout == "cell-centres":
-        counts = np.maximum(1, np.round(lengths / spacing)).astype(int)
-    else:
-        counts = np.maximum(1, np.round(lengths / spacing) + 1).astype(int)
-    return tuple(int(c) for c in counts)  # type: ignore[return-value]
+    return tuple(int(c) for c in spacing_counts(region_min, region_max, spacing, layout))  # type: ignore[return-value]

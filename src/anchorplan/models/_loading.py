@@ -141,7 +141,8 @@ def read_yaml(path: str | Path) -> Any:
         raise InputError("yaml", None, "nests too deeply", str(path)) from None
 
 
-def _first_error(exc: ValidationError) -> InputError:
+def first_error(exc: ValidationError) -> InputError:
+    """The first problem of a pydantic ``ValidationError`` as an :class:`InputError` (field path, value, reason)."""
     err = exc.errors(include_url=False)[0]
     original = (err.get("ctx") or {}).get("error")
     if isinstance(original, InputError):  # validators that already know the full field path
@@ -165,7 +166,7 @@ def validate_model(
     try:
         return model.model_validate(data if data is not None else {}, context=context)
     except ValidationError as exc:
-        error = _first_error(exc)
+        error = first_error(exc)
         error.source = source
         raise InputError(error.field, error.value, error.reason, source) from None
 

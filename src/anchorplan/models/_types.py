@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from pydantic import AllowInfNan, Field, Strict
+from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict
 
 #: Largest coordinate or length [m] a scenario may hold: an indoor tool never needs more, and
 #: it keeps sums of coordinates (corners, grid lines) far from float overflow.
@@ -32,3 +32,13 @@ NonNegative = Annotated[Real, Field(ge=0.0)]
 NonNegativeMetres = NonNegative
 #: A point (x, y, z) [m].
 Point = tuple[Coordinate, Coordinate, Coordinate]
+
+
+class Options(BaseModel):
+    """Base of the option models of pipeline steps (strategies, solvers): frozen, no unknown keys.
+
+    A step declares its options as such a model (``strategy.options_model``); they are
+    validated against it, by field path, before the step runs.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)

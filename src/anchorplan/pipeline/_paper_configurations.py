@@ -22,9 +22,11 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
+from pydantic import Field
 
 from anchorplan._errors import InputError
 from anchorplan.models._scenario import Domain
+from anchorplan.models._types import Coordinate, Options
 from anchorplan.statistics import compare_means, normalized_error
 
 if TYPE_CHECKING:  # _strategies registers this module's strategies: a runtime import would be circular
@@ -189,6 +191,26 @@ def configuration_2(n_anchors: int, candidates: Candidates, domain: Domain,
     corner, level = np.asarray(CONFIGURATION_2_CORNERS).T
     corners = np.column_stack([plan[corner], corners_z[level]])
     return np.concatenate([centres, corners])[:n_anchors]
+
+
+class Configuration1Options(Options):
+    """Options of ``configuration-1``."""
+
+    heights: tuple[Coordinate, Coordinate] | None = Field(
+        default=None, description="Low and high mounting height [m]; default 1/4 and 3/4 of the domain's height.")
+
+
+class Configuration2Options(Options):
+    """Options of ``configuration-2``."""
+
+    centre_heights: tuple[Coordinate, Coordinate, Coordinate, Coordinate] | None = Field(
+        default=None, description="Heights [m] of A1–A4; default 3/4, 1/4, 3/4, 1/4 of the domain's height.")
+    corner_heights: tuple[Coordinate, Coordinate] | None = Field(
+        default=None, description="Low and high height [m] of the corner anchors; default floor and ceiling.")
+
+
+configuration_1.options_model = Configuration1Options  # type: ignore[attr-defined]
+configuration_2.options_model = Configuration2Options  # type: ignore[attr-defined]
 
 
 def comparison_verdicts(

@@ -2,18 +2,27 @@
 
 A strategy is a function ``strategy(n_anchors, candidates, domain, **options) -> (n_anchors, 3)``
 [m]. Register it in :data:`ARRANGEMENT_STRATEGIES`, or name it as 'package.module:function'.
+
+A strategy declares its options by an attribute ``options_model``: a frozen pydantic model
+with ``extra="forbid"`` (subclass :class:`anchorplan.models._types.Options`). The scenario's
+``arrangements[i].options`` are validated against it before the strategy is called, and only
+the options given are passed on (the function's defaults apply to the others); a problem is
+refused as ``arrangements[i].options.<field path>``. A strategy without ``options_model`` gets
+the options as written.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Annotated, Any, Callable, Literal
 
 import numpy as np
+from pydantic import Field
 
 from anchorplan._errors import InputError
 from anchorplan.geometry import plane_grid
 from anchorplan.models._scenario import AnchorPlaces, Domain
+from anchorplan.models._types import Integer, Options, Point
 
 
 @dataclass(frozen=True)
@@ -84,6 +93,15 @@ def _distance_to_plane(plane_points: np.ndarray, points: np.ndarray) -> np.ndarr
     return np.abs((points - centre) @ normal)
 
 
+class EvenFillOptions(Options):
+    """Options of ``even-fill``."""
+
+    planes: tuple[Literal["x-min", "x-max", "y-min", "y-max", "floor", "ceiling", "point"], ...] | None = Field(
+        default=None, min_length=1,
+        description="Faces whose candidates may be used, and 'point' for the explicit places; default all.",
+    )
+
+
 def even_fill(n_anchors: int, candidates: Candidates, domain: Domain, planes: list[str] | None = None) -> np.ndarray:
     """Fill the candidate grid evenly: farthest-point sampling, nested in N.
 
@@ -104,6 +122,14 @@ def even_fill(n_anchors: int, candidates: Candidates, domain: Domain, planes: li
     return pool[farthest_point_order(pool, n_anchors)]
 
 
+class ExplicitOptions(Options):
+    """Options of ``explicit``."""
+
+    layouts: dict[Annotated[Integer, Field(ge=1)], tuple[Point, ...]] = Field(
+        min_length=1, description="Anchor coordinates [m] per number of anchors N: {N: [[x, y, z], ...]}.",
+    )
+
+
 def explicit(n_anchors: int, candidates: Candidates, domain: Domain, layouts: dict[Any, Any] | None = None) -> np.ndarray:
     """Explicit coordinates per number of anchors: ``options: {layouts: {4: [[x, y, z], ...], ...}}``."""
     if not layouts:
@@ -116,6 +142,9 @@ def explicit(n_anchors: int, candidates: Candidates, domain: Domain, layouts: di
         raise InputError(f"options.layouts.{n_anchors}", None, f"must be {n_anchors} points [x, y, z], got shape {positions.shape}")
     return positions
 
+
+even_fill.options_model = EvenFillOptions  # type: ignore[attr-defined]
+explicit.options_model = ExplicitOptions  # type: ignore[attr-defined]
 
 StrategyFunction = Callable[..., np.ndarray]
 
