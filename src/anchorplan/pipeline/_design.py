@@ -173,16 +173,35 @@ class DesignChain:
 
 
 def _check_solver_options(solver_steps: dict[str, Callable[..., Any]], options: dict[str, dict[str, Any]]) -> None:
-    """Refuse options for solvers the run does not use, or that a solver does not take."""
-    from anchorplan._errors import InputError
+    """Refuse options for solvers the run does not use, options a solver's model refuses, and
+    solvers that break the solver contract (one tiny solve each, before any work)."""
+    from pydantic import ValidationError
 
-    anchors = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    from anchorplan._errors import InputError
+    from anchorplan.models._loading import first_error
+    from anchorplan.positioning._validate import solver_options_model
+
     for name, given in options.items():
         field = f"simulation.solver_options.{name}"
         if name not in solver_steps:
             raise InputError(field, given, f"not one of the run's solvers ({', '.join(solver_steps)})")
-        try:  # one tiny solve: the solver itself says which options it takes
-            locate(anchors, np.ones((1, 4)), solver=solver_steps[name], **given)
+        if not isinstance(given, dict):
+            raise InputError(field, given, "must map option names to values")
+    anchors = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    for index, (name, step) in enumerate(solver_steps.items()):
+        field = f"simulation.solver_options.{name}"
+        given = options.get(name, {})
+        model = solver_options_model(step)
+        if model is not None:
+            try:
+                model.model_validate(given)
+            except ValidationError as exc:
+                error = first_error(exc)
+                raise InputError(f"{field}.{error.field}", error.value, error.reason) from None
+        try:  # one tiny solve: the solver itself shows it keeps the contract and takes the options
+            locate(anchors, np.ones((1, 4)), solver=step, **given)
+        except InputError as exc:
+            raise InputError(f"simulation.solvers[{index}]", name, exc.reason) from None
         except TypeError as exc:
             raise InputError(field, given, str(exc)) from None
 

@@ -1,9 +1,16 @@
-"""Input checks shared by ``locate``, the start points and the registered solvers."""
+"""Input checks shared by ``locate``, the start points and the registered solvers, and solver option models."""
 
 from __future__ import annotations
 
+import inspect
+import types
+import typing
+from collections.abc import Callable
+from typing import Annotated, Any
+
 import numpy as np
 from numpy.typing import ArrayLike
+from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict, create_model
 
 MIN_ANCHORS = 3
 
@@ -68,3 +75,62 @@ def as_flat_problems(
     if start.shape != (flat_ranges.shape[0], 3):
         raise ValueError(f"initial must have shape ({flat_ranges.shape[0]}, 3), got {start.shape}")
     return anchors, flat_ranges, start, as_bounds(bounds)
+
+
+#: Parameters every solver takes before its options: anchor_positions, ranges, initial, bounds.
+CONTRACT_PARAMETERS = 4
+#: Largest magnitude of an integer solver option: far beyond any iteration budget, and safe in
+#: the compiled kernels' int64 (2⁶⁴ used to raise OverflowError there).
+MAX_OPTION_INTEGER = 2**62
+
+
+def _strict(annotation: Any) -> Any:
+    """The strict, finite, bounded version of an option's annotation (others unchanged)."""
+    if annotation is bool:
+        return Annotated[bool, Strict()]
+    if annotation is int:
+        return Annotated[int, Strict(), Field(ge=-MAX_OPTION_INTEGER, le=MAX_OPTION_INTEGER)]
+    if annotation is float:
+        return Annotated[float, Strict(), AllowInfNan(False)]
+    origin = typing.get_origin(annotation)
+    if origin in (typing.Union, types.UnionType):
+        arguments = tuple(_strict(a) for a in typing.get_args(annotation))
+        return typing.Union[arguments]  # type: ignore[return-value]
+    return annotation
+
+
+def solver_options_model(solver: Callable[..., Any]) -> type[BaseModel] | None:
+    """The pydantic model of a solver's options.
+
+    A solver may declare it as an attribute ``options_model`` (a pydantic model). Otherwise it
+    is derived from the solver's signature: every parameter after the contract's four
+    (anchor_positions, ranges, initial, bounds) is a field with the parameter's default and its
+    annotation made strict — ``int`` a strict integer within ±:data:`MAX_OPTION_INTEGER`,
+    ``float`` a strict finite number, ``bool`` only true/false, ``X | None`` likewise — so a new
+    annotated option is validated with no extra code. Unknown keys are refused unless the
+    solver takes ``**options``. ``None`` where the signature cannot be read (options then go
+    as given).
+    """
+    declared = getattr(solver, "options_model", None)
+    if declared is not None:
+        return declared
+    try:
+        signature = inspect.signature(solver)
+        hints = typing.get_type_hints(getattr(solver, "__wrapped__", solver))
+    except (TypeError, ValueError, NameError, AttributeError):
+        return None
+    parameters = list(signature.parameters.values())
+    if parameters[:1] and parameters[0].kind is inspect.Parameter.VAR_POSITIONAL:
+        return None
+    fields: dict[str, Any] = {}
+    open_ended = False
+    for parameter in parameters[CONTRACT_PARAMETERS:]:
+        if parameter.kind is inspect.Parameter.VAR_KEYWORD:
+            open_ended = True
+        elif parameter.kind is not inspect.Parameter.VAR_POSITIONAL:
+            default = ... if parameter.default is inspect.Parameter.empty else parameter.default
+            fields[parameter.name] = (_strict(hints.get(parameter.name, Any)), default)
+    config = ConfigDict(frozen=True, extra="allow" if open_ended else "forbid", allow_inf_nan=False,
+                        arbitrary_types_allowed=True)
+    name = getattr(solver, "__name__", "solver")
+    return create_model(f"{name}_options", __config__=config, **fields)
