@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from anchorplan.models._types import NonNegativeMetres, Real
+from anchorplan.models._types import Name, NonNegativeMetres, Real
 
 
 class DeviceModel(BaseModel):
@@ -24,7 +24,7 @@ class DeviceModel(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
-    name: str = Field(description="Device identifier, e.g. 'decawave-trek1000'.")
+    name: Name = Field(description="Device identifier (≤ 64 characters, no '/'), e.g. 'decawave-trek1000'.")
     description: str = Field(default="", description="Free text: what device, which conditions.")
     accuracy: NonNegativeMetres = Field(
         description="Accuracy A [m]: half-width of the uniform draw of r_bias around the ideal range."
@@ -139,12 +139,13 @@ def resolve_device(spec: Any, base_dir: str | Path = ".") -> Any:
     Inline mappings and :class:`DeviceModel` objects are returned unchanged for pydantic to
     validate. Raises :class:`~anchorplan.InputError` for an unknown preset or a bad file.
     """
+    from anchorplan.models._loading import validate_model
     from anchorplan.models._presets import get_device_preset
 
     if isinstance(spec, str):
         return get_device_preset(spec)
     if isinstance(spec, dict) and "file" in spec:
-        reference = DeviceFile.model_validate(spec)
+        reference = validate_model(DeviceFile, spec)
         path = Path(reference.file)
         return load_device_file(path if path.is_absolute() else Path(base_dir) / path, reference.condition)
     return spec

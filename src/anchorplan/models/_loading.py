@@ -143,7 +143,9 @@ def read_yaml(path: str | Path) -> Any:
 
 def first_error(exc: ValidationError) -> InputError:
     """The first problem of a pydantic ``ValidationError`` as an :class:`InputError` (field path, value, reason)."""
-    err = exc.errors(include_url=False)[0]
+    errors = exc.errors(include_url=False)
+    # A misspelt key is also a missing one: "unknown key 'layout'" helps more than "layouts: required".
+    err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
     original = (err.get("ctx") or {}).get("error")
     if isinstance(original, InputError):  # validators that already know the full field path
         return InputError(original.field, original.value, original.reason)

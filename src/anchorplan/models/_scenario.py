@@ -16,7 +16,7 @@ from pydantic import (
 
 from anchorplan.geometry import WALLS, in_plane_axes
 from anchorplan.models._device import DeviceModel
-from anchorplan.models._types import Coordinate, Flag, Integer, NonNegative, Point, PositiveMetres, Real
+from anchorplan.models._types import Coordinate, Flag, Integer, Name, NonNegative, Point, PositiveMetres, Real
 
 
 class _Frozen(BaseModel):
@@ -128,7 +128,7 @@ class Arrangement(_Frozen):
     """A named way to choose N anchors from the places, for each N."""
 
     strategy: str = Field(description="Registered arrangement strategy (see `anchorplan strategies`) or 'package.module:function'.")
-    label: str | None = Field(default=None, description="Name shown in results; default: the strategy name.")
+    label: Name | None = Field(default=None, description="Name shown in results (≤ 64 characters, no '/'); default: the strategy name.")
     options: dict[str, Any] = Field(default_factory=dict, description="Strategy-specific options (see the strategy's documentation).")
 
     @property
@@ -237,7 +237,7 @@ class Simulation(_Frozen):
 class Scenario(_Frozen):
     """A design problem: the inputs of Fig. 1, validated before anything runs."""
 
-    name: str = Field(default="scenario", description="Short name; used for the default results folder.")
+    name: Name = Field(default="scenario", description="Short name (≤ 64 characters, no '/'); used for the default results folder.")
     description: str = Field(default="", description="Free text.")
     domain: Domain = Field(description="The localization domain (box).")
     tag_region: TagRegion = Field(default_factory=lambda: TagRegion(counts=(5, 5, 3)), description="Where tags are localized.")
@@ -260,7 +260,7 @@ class Scenario(_Frozen):
     @field_validator("devices", mode="before")
     @classmethod
     def _resolve_devices(cls, devices: Any, info: ValidationInfo) -> Any:
-        from anchorplan._errors import InputError
+        from anchorplan._errors import InputError, UnknownNameError
         from anchorplan.models._device import resolve_device
 
         if not isinstance(devices, (list, tuple)):
@@ -271,7 +271,9 @@ class Scenario(_Frozen):
             try:
                 resolved.append(resolve_device(item, base))
             except InputError as exc:
-                raise InputError(f"devices[{index}]", item if isinstance(item, str) else None, exc.reason) from None
+                # A problem inside a device file names the file and its field, after the entry.
+                reason = exc.reason if isinstance(exc, UnknownNameError) else exc.message
+                raise InputError(f"devices[{index}]", item if isinstance(item, str) else None, reason) from None
         return resolved
 
     @model_validator(mode="after")

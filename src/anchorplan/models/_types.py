@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict
+from pydantic import AfterValidator, AllowInfNan, BaseModel, ConfigDict, Field, Strict
 
 #: Largest coordinate or length [m] a scenario may hold: an indoor tool never needs more, and
 #: it keeps sums of coordinates (corners, grid lines) far from float overflow.
@@ -30,6 +30,18 @@ PositiveMetres = Annotated[Real, Field(gt=0.0, le=MAX_COORDINATE)]
 NonNegative = Annotated[Real, Field(ge=0.0)]
 #: A length [m] ≥ 0.
 NonNegativeMetres = NonNegative
+#: Longest name [characters]: names become parts of file names (results folder, figures).
+MAX_NAME_LENGTH = 64
+
+
+def _plain_name(text: str) -> str:
+    if any(c in text for c in "/\\") or any(ord(c) < 32 for c in text) or text.strip(".") == "":
+        raise ValueError("must be a plain name: no '/', '\\' or control characters, not '.' or '..'")
+    return text
+
+
+#: A name used in file names: 1 to :data:`MAX_NAME_LENGTH` characters, no path separators.
+Name = Annotated[str, Field(min_length=1, max_length=MAX_NAME_LENGTH), AfterValidator(_plain_name)]
 #: A point (x, y, z) [m].
 Point = tuple[Coordinate, Coordinate, Coordinate]
 

@@ -34,7 +34,7 @@ MAX_CANDIDATES = 1_000_000
 MAX_ANCHORS = 1_000
 MAX_REPEATS = 1_000_000
 MAX_COMBINATIONS = 1_000_000
-MAX_SOLVES = 10**12
+MAX_SOLVES = 10**10
 #: Share of the physical memory a run may plan to use.
 MEMORY_FRACTION = 0.8
 #: Bytes held per simulated range of a chunk (ideal, perturbed, averaged copies) [B].
