@@ -293,14 +293,18 @@ def _mutate_bytes(text: bytes, pick: Chooser, case: Case, label: str) -> bytes:
     return text + bomb
 
 
-def make_case(pick: Chooser) -> Case:
-    """Draw one case: a base, one or two data mutations (scenario or device), maybe a byte-level one."""
-    base_name = pick.choice(list(BASES))
+def make_case(pick: Chooser, device_only: bool = False) -> Case:
+    """Draw one case: a base, one or two data mutations (scenario or device), maybe a byte-level one.
+
+    With ``device_only`` the scenario is the "everything" base unchanged and only its device file
+    is mutated.
+    """
+    base_name = "everything" if device_only else pick.choice(list(BASES))
     scenario = copy.deepcopy(BASES[base_name])
     device = copy.deepcopy(DEVICE) if base_name == "everything" else None
     case = Case(b"", None, [f"base {base_name}"])
     for _ in range(pick.integer(1, 2)):
-        if device is not None and pick.integer(0, 2) == 0:
+        if device is not None and (device_only or pick.integer(0, 2) == 0):
             _mutate_data(device, pick, DEVICE_PATHS, case, "device")
         else:
             _mutate_data(scenario, pick, SCENARIO_PATHS, case, "scenario")
@@ -308,11 +312,26 @@ def make_case(pick: Chooser) -> Case:
     case.scenario = dump(scenario)
     case.device = dump(device) if device is not None else None
     if pick.integer(0, 9) == 0:
-        if case.device is not None and pick.integer(0, 1):
+        if case.device is not None and (device_only or pick.integer(0, 1)):
             case.device = _mutate_bytes(case.device, pick, case, "device")
         else:
             case.scenario = _mutate_bytes(case.scenario, pick, case, "scenario")
     return case
+
+
+class SeededChooser:
+    """A :class:`Chooser` on ``random.Random(seed)``: case ``seed`` is the same on every machine."""
+
+    def __init__(self, seed: int) -> None:
+        import random
+
+        self._random = random.Random(seed)
+
+    def choice(self, options: typing.Sequence[Any]) -> Any:
+        return self._random.choice(list(options))
+
+    def integer(self, low: int, high: int) -> int:
+        return self._random.randint(low, high)
 
 
 @dataclass

@@ -1,0 +1,8 @@
+"""Fuzz tests: make the case engine next to this file importable."""
+
+import sys
+from pathlib import Path
+
+HERE = str(Path(__file__).resolve().parent)
+if HERE not in sys.path:
+    sys.path.insert(0, HERE)
