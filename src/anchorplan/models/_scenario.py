@@ -233,6 +233,15 @@ class Simulation(_Frozen):
                 raise ValueError(f"repeats must be ≥ 1, got {value}")
         return repeats
 
+    @field_validator("repeats", "fusion", "solvers")
+    @classmethod
+    def _each_once(cls, values: tuple[Any, ...]) -> tuple[Any, ...]:
+        # A value listed twice would repeat whole combinations under one label.
+        for index, value in enumerate(values):
+            if value in values[:index]:
+                raise ValueError(f"{value!r} is listed twice (positions {values.index(value)} and {index})")
+        return values
+
 
 class Scenario(_Frozen):
     """A design problem: the inputs of Fig. 1, validated before anything runs."""
