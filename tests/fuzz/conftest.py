@@ -1,8 +1,6 @@
-"""Fuzz tests: make the case engine next to this file importable."""
+"""Make the fuzz-case helpers importable from this folder's tests."""
 
 import sys
 from pathlib import Path
 
-HERE = str(Path(__file__).resolve().parent)
-if HERE not in sys.path:
-    sys.path.insert(0, HERE)
+sys.path.insert(0, str(Path(__file__).resolve().parent))

@@ -81,7 +81,7 @@ PAPER_CASE_STUDY = {
 EVERYTHING = {
     "name": "everything",
     "domain": {"size": [8.0, 6.0, 3.0], "origin": [0.0, 0.0, 0.0]},
-    "tag_region": {"minimum": [1.0, 1.0, 0.5], "maximum": [7.0, 5.0, 2.0], "spacing": 2.5, "layout": "cell-centres"},
+    "tag_region": {"minimum": [1.0, 1.0, 0.5], "maximum": [7.0, 5.0, 2.0], "spacing": 1.5, "layout": "cell-centres"},
     "anchor_places": {"areas": [{"plane": "ceiling", "counts": [3, 3]}, {"plane": "x-min", "extent": {"y": [0.0, 6.0], "z": [0.5, 2.5]}}],
                       "points": [[4.0, 0.0, 1.0]]},
     "arrangements": [{"strategy": "even-fill", "label": "fill", "options": {"planes": ["ceiling", "x-min", "point"]}}],
@@ -182,14 +182,20 @@ DEVICE_PATHS = schema_paths(DeviceModel)
 
 
 def _set(data: Any, path: tuple, value: Any) -> bool:
-    """Set ``path`` in ``data`` to ``value``, creating mappings on the way; False where impossible."""
+    """Set ``path`` in ``data`` to ``value``, creating missing mappings / lists on the way.
+
+    False (and ``data`` unchanged) where the path cannot exist (an index past a list's end, a
+    key under a scalar).
+    """
     node = data
-    for key in path[:-1]:
+    for depth, key in enumerate(path[:-1]):
         if isinstance(node, dict):
-            node = node.setdefault(key, {} if not isinstance(key, int) else [])
-        elif isinstance(node, list) and isinstance(key, int):
-            if key >= len(node):
-                return False
+            if key not in node:
+                if any(isinstance(k, int) for k in path[depth + 1:]):
+                    return False  # would need an element of a list that is not there
+                node[key] = {}
+            node = node[key]
+        elif isinstance(node, list) and isinstance(key, int) and key < len(node):
             node = node[key]
         else:
             return False
@@ -233,6 +239,8 @@ def _mutate_data(data: Any, pick: Chooser, paths_of_schema: list[tuple], case: C
         if _set(data, path, copy.deepcopy(value)):
             case.what.append(f"{label}: schema {'.'.join(map(str, path))} = {value!r:.60}")
             case.non_finite |= _contains_non_finite(value)
+        else:
+            case.what.append(f"{label}: schema {'.'.join(map(str, path))} (not reachable, unchanged)")
         return
     if not existing:
         return
@@ -266,6 +274,8 @@ def _mutate_data(data: Any, pick: Chooser, paths_of_schema: list[tuple], case: C
         if isinstance(target, dict):
             target[pick.choice(["colour", "Name", "ü", "x" * 300])] = 1
             case.what.append(f"{label}: unknown key under {'.'.join(map(str, parent)) or 'top level'}")
+        else:
+            case.what.append(f"{label}: (no unknown key: {'.'.join(map(str, parent))} is not a mapping)")
 
 
 def _mutate_bytes(text: bytes, pick: Chooser, case: Case, label: str) -> bytes:

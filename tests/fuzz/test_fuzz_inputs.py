@@ -49,3 +49,14 @@ def test_fuzzed_scenario_files(data):
 @given(st.data())
 def test_fuzzed_device_files(data):
     _check(data, device_only=True)
+
+
+def test_every_base_runs(tmp_path):
+    # The mutations start from valid, fast scenarios: otherwise every case would be a refusal.
+    from fuzz_cases import BASES, DEVICE, Case, dump
+
+    for name, data in BASES.items():
+        case = Case(dump(data), dump(DEVICE) if name == "everything" else None, [name], data=data)
+        outcome = run_case(case, tmp_path / name)
+        assert outcome.exit_code == 0, outcome.output
+        assert "results/combinations.csv" in outcome.written
