@@ -382,7 +382,7 @@ def run_case(case: Case, folder: Path) -> Outcome:
 
 #: Names an error may give that are not keys of the scenario: the file itself, its YAML.
 FILE_FIELDS = {"file", "yaml", "(top level)", "example scenario"}
-_ERROR = re.compile(r"^error: (?:(?P<source>.+?\.yaml(?: \[[^\]]*\])?): )?(?P<field>[^\s=:]+)")
+_ERROR = re.compile(r"^error: (?:(?P<source>.+?\.yaml(?: \[[^\]]*\])?): )?(?P<field>\(top level\)|[^\s=:]+)")
 
 
 def problems(case: Case, outcome: Outcome) -> list[str]:
