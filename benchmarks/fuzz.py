@@ -23,7 +23,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "fuzz"))
 
-from fuzz_cases import BASES, DEVICE, Case, SeededChooser, dump, make_case, problems, run_case  # noqa: E402
+from fuzz_cases import SeededChooser, make_case, problems, run_case  # noqa: E402
 
 
 def _one(seed: int) -> tuple[int, int, list[str], list[str]]:
@@ -49,10 +49,7 @@ def main() -> None:
     arguments = parser.parse_args()
     seeds = range(arguments.start, arguments.start + arguments.cases)
     started = time.perf_counter()
-    # Warm up in the parent: the forked workers inherit the compiled kernels instead of each
-    # compiling (or loading) them again.
-    with tempfile.TemporaryDirectory() as folder:
-        run_case(Case(dump(BASES["everything"]), dump(DEVICE), ["warm-up"], data=BASES["everything"]), Path(folder))
+    # No warm-up here: a parent that has run the (OpenMP-threaded) kernels cannot fork workers.
     exits: collections.Counter[int] = collections.Counter()
     counts: collections.Counter[str] = collections.Counter()
     examples: dict[str, list[str]] = collections.defaultdict(list)
