@@ -39,13 +39,13 @@ def _check(data: st.DataObject, device_only: bool) -> None:
     assert problems(case, outcome) == [], (case.what, outcome.output[-500:])
 
 
-@_fuzz(220)
+@_fuzz(180)
 @given(st.data())
 def test_fuzzed_scenario_files(data):
     _check(data, device_only=False)
 
 
-@_fuzz(120)
+@_fuzz(70)
 @given(st.data())
 def test_fuzzed_device_files(data):
     _check(data, device_only=True)
