@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-NonNegativeMetres = Annotated[float, Field(ge=0.0)]
+from anchorplan.models._types import Name, NonNegativeMetres, Real
 
 
 class DeviceModel(BaseModel):
@@ -22,9 +22,9 @@ class DeviceModel(BaseModel):
        deviation ``sigma(r_ideal)``, piecewise constant over ``sigma_bin_edges``.
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
-    name: str = Field(description="Device identifier, e.g. 'decawave-trek1000'.")
+    name: Name = Field(description="Device identifier (≤ 64 characters, no '/'), e.g. 'decawave-trek1000'.")
     description: str = Field(default="", description="Free text: what device, which conditions.")
     accuracy: NonNegativeMetres = Field(
         description="Accuracy A [m]: half-width of the uniform draw of r_bias around the ideal range."
@@ -36,9 +36,11 @@ class DeviceModel(BaseModel):
         description="Repeatability σ [m] per distance bin; n_bins values. Beyond the last edge "
         "the last σ is used and the run reports a warning."
     )
-    bias_offset: float = Field(default=0.0, description="Affine bias offset [m] added to every range.")
-    bias_scale: float = Field(
-        default=0.0, description="Affine bias scale [-]: ranges gain bias_scale × r_ideal [m]."
+    bias_offset: Real = Field(default=0.0, description="Affine bias offset [m] added to every range.")
+    bias_scale: Real = Field(
+        default=0.0,
+        description="Affine bias scale [-]: ranges gain bias_scale × r_ideal [m]; > −1, or biased "
+        "ranges would shrink with distance and turn negative.",
     )
     source: str = Field(default="", description="Where the numbers come from (citation, file, fit).")
     calibration: dict[str, Any] | None = Field(
@@ -46,6 +48,16 @@ class DeviceModel(BaseModel):
         description="Fit report written by `anchorplan calibrate`: confidence intervals [m], "
         "sample counts, outliers dropped. Informative only; the simulator ignores it.",
     )
+
+    @field_validator("bias_scale")
+    @classmethod
+    def _ranges_grow(cls, scale: float) -> float:
+        if scale <= -1.0:
+            raise ValueError(
+                f"must be > -1: with {scale:g} the biased range (1 + bias_scale)·r + bias_offset "
+                "shrinks as the distance r grows, and is negative for every distance beyond the offset"
+            )
+        return scale
 
     @model_validator(mode="after")
     def _check_bins(self) -> "DeviceModel":
@@ -127,12 +139,13 @@ def resolve_device(spec: Any, base_dir: str | Path = ".") -> Any:
     Inline mappings and :class:`DeviceModel` objects are returned unchanged for pydantic to
     validate. Raises :class:`~anchorplan.InputError` for an unknown preset or a bad file.
     """
+    from anchorplan.models._loading import validate_model
     from anchorplan.models._presets import get_device_preset
 
     if isinstance(spec, str):
         return get_device_preset(spec)
     if isinstance(spec, dict) and "file" in spec:
-        reference = DeviceFile.model_validate(spec)
+        reference = validate_model(DeviceFile, spec)
         path = Path(reference.file)
         return load_device_file(path if path.is_absolute() else Path(base_dir) / path, reference.condition)
     return spec

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import (
@@ -16,13 +16,11 @@ from pydantic import (
 
 from anchorplan.geometry import WALLS, in_plane_axes
 from anchorplan.models._device import DeviceModel
-
-PositiveMetres = Annotated[float, Field(gt=0.0)]
-Point = tuple[float, float, float]
+from anchorplan.models._types import Coordinate, Flag, Integer, Name, NonNegative, Point, PositiveMetres, Real
 
 
 class _Frozen(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 class Domain(_Frozen):
@@ -59,7 +57,7 @@ class TagRegion(_Frozen):
 
     minimum: Point | None = Field(default=None, description="Region corner, smallest x, y, z [m]; default: the domain's.")
     maximum: Point | None = Field(default=None, description="Region corner, largest x, y, z [m]; default: the domain's.")
-    counts: tuple[int, int, int] | None = Field(default=None, description="Grid points along x, y, z [-], each ≥ 1.")
+    counts: tuple[Integer, Integer, Integer] | None = Field(default=None, description="Grid points along x, y, z [-], each ≥ 1.")
     spacing: PositiveMetres | None = Field(default=None, description="Target grid spacing [m], used when counts is not given.")
     layout: Literal["cell-centres", "inclusive", "interior"] = Field(
         default="cell-centres",
@@ -91,11 +89,11 @@ class PlaneArea(_Frozen):
         description="Face of the box: the walls x-min, x-max, y-min, y-max; floor (z-min) and ceiling "
         "(z-max) only where anchors may be mounted there."
     )
-    extent: dict[Literal["x", "y", "z"], tuple[float, float]] = Field(
+    extent: dict[Literal["x", "y", "z"], tuple[Coordinate, Coordinate]] = Field(
         default_factory=dict,
         description="{axis: [low, high]} [m] for the face's two in-plane axes; a missing axis spans the face.",
     )
-    counts: tuple[int, int] | None = Field(
+    counts: tuple[Integer, Integer] | None = Field(
         default=None, description="Grid points along the two in-plane axes (x before y before z) [-], edges included."
     )
     spacing: PositiveMetres | None = Field(default=None, description="Target grid spacing [m] when counts is not given (default 1 m).")
@@ -131,7 +129,7 @@ class Arrangement(_Frozen):
     """A named way to choose N anchors from the places, for each N."""
 
     strategy: str = Field(description="Registered arrangement strategy (see `anchorplan strategies`) or 'package.module:function'.")
-    label: str | None = Field(default=None, description="Name shown in results; default: the strategy name.")
+    label: Name | None = Field(default=None, description="Name shown in results (≤ 64 characters, no '/'); default: the strategy name.")
     options: dict[str, Any] = Field(default_factory=dict, description="Strategy-specific options (see the strategy's documentation).")
 
     @property
@@ -143,8 +141,8 @@ class Arrangement(_Frozen):
 class AnchorCount(_Frozen):
     """How many anchors to try."""
 
-    minimum: int = Field(default=4, ge=1, description="Least number of anchors [-]; 4 for 3-D.")
-    maximum: int = Field(ge=1, description="Largest number of anchors available [-].")
+    minimum: Integer = Field(default=4, ge=1, description="Least number of anchors [-]; 4 for 3-D.")
+    maximum: Integer = Field(ge=1, description="Largest number of anchors available [-].")
 
     @model_validator(mode="after")
     def _ordered(self) -> "AnchorCount":
@@ -155,9 +153,10 @@ class AnchorCount(_Frozen):
         return self
 
     @property
-    def values(self) -> list[int]:
-        """Every anchor count from minimum to maximum."""
-        return list(range(self.minimum, self.maximum + 1))
+    def values(self) -> range:
+        """Every anchor count from minimum to maximum (lazy: an absurd maximum costs nothing here;
+        ``anchorplan.pipeline`` refuses it before iterating)."""
+        return range(self.minimum, self.maximum + 1)
 
 
 def _default_cdf_thresholds() -> tuple[float, ...]:
@@ -170,14 +169,14 @@ class Target(_Frozen):
     error_thresholds: tuple[PositiveMetres, ...] = Field(
         default=(0.3,), min_length=1, description="Error threshold(s) ε_th [m], each > 0; the first drives the headline answer."
     )
-    coverage: float = Field(default=0.9, gt=0.0, le=1.0, description="Required F(ε_th) [-], in (0, 1]; the paper uses 0.9.")
+    coverage: Real = Field(default=0.9, gt=0.0, le=1.0, description="Required F(ε_th) [-], in (0, 1]; the paper uses 0.9.")
     cdf_thresholds: tuple[PositiveMetres, ...] = Field(
         default_factory=_default_cdf_thresholds, min_length=1, description="Thresholds [m] at which every ECDF is reported (CDF maps)."
     )
     confidence_limits: Literal["greenwood", "wilson"] = Field(
         default="greenwood", description="ECDF confidence limits: 'greenwood' (normal approximation, as the paper's tables) or 'wilson'."
     )
-    confidence: float = Field(default=0.95, gt=0.0, lt=1.0, description="Confidence level of the ECDF limits [-].")
+    confidence: Real = Field(default=0.95, gt=0.0, lt=1.0, description="Confidence level of the ECDF limits [-].")
 
 
 class Energy(_Frozen):
@@ -192,10 +191,10 @@ class Energy(_Frozen):
         default="anchors",
         description="What eq. (3) minimises: 'anchors' (E_c ∝ number of anchors, the paper's), 'energy' or 'time' of one localization.",
     )
-    anchor_energy: float = Field(default=1.0e-3, ge=0.0, description="Energy per anchor per localization [J], whatever the repeats (wake-up, synchronisation).")
-    range_energy: float = Field(default=5.0e-4, ge=0.0, description="Energy of one two-way ranging exchange [J], tag and anchor together.")
-    range_time: float = Field(default=3.0e-3, ge=0.0, description="Duration of one two-way ranging exchange [s]; exchanges run one after another.")
-    overhead_time: float = Field(default=0.0, ge=0.0, description="Fixed time per localization [s] (solve, report).")
+    anchor_energy: NonNegative = Field(default=1.0e-3, ge=0.0, description="Energy per anchor per localization [J], whatever the repeats (wake-up, synchronisation).")
+    range_energy: NonNegative = Field(default=5.0e-4, ge=0.0, description="Energy of one two-way ranging exchange [J], tag and anchor together.")
+    range_time: NonNegative = Field(default=3.0e-3, ge=0.0, description="Duration of one two-way ranging exchange [s]; exchanges run one after another.")
+    overhead_time: NonNegative = Field(default=0.0, ge=0.0, description="Fixed time per localization [s] (solve, report).")
 
     def localization_energy(self, n_anchors: int, n_repeats: int) -> float:
         """Energy of one localization [J]: N·(anchor_energy + repeats·range_energy)."""
@@ -209,7 +208,7 @@ class Energy(_Frozen):
 class Simulation(_Frozen):
     """How ranges are simulated, fused and solved."""
 
-    repeats: tuple[int, ...] = Field(default=(100,), min_length=1, description="Repeated measurements per anchor–tag ranging [-]; several values are several combinations.")
+    repeats: tuple[Integer, ...] = Field(default=(100,), min_length=1, description="Repeated measurements per anchor–tag ranging [-]; several values are several combinations.")
     fusion: tuple[Literal["mean-position", "mean-range"], ...] = Field(
         default=("mean-position",), min_length=1,
         description="How repeats make one localization: 'mean-position' (solve each, average positions; the paper's) or 'mean-range'.",
@@ -225,8 +224,8 @@ class Simulation(_Frozen):
     )
     start: Literal["linear", "centroid", "origin", "nearest-anchor"] = Field(
         default="linear", description="Solver start: linear least squares, the anchors' centroid, the origin (0, 0, 0) [m] or the nearest anchor.")
-    bounded: bool = Field(default=False, description="Keep the position search inside the domain box.")
-    chunk_size: int = Field(default=2_000_000, ge=1, description="Ranges simulated at once [-]: bounds memory, never changes results.")
+    bounded: Flag = Field(default=False, description="Keep the position search inside the domain box.")
+    chunk_size: Integer = Field(default=2_000_000, ge=1, description="Ranges simulated at once [-]: bounds memory, never changes results.")
 
     @field_validator("repeats")
     @classmethod
@@ -236,11 +235,20 @@ class Simulation(_Frozen):
                 raise ValueError(f"repeats must be ≥ 1, got {value}")
         return repeats
 
+    @field_validator("repeats", "fusion", "solvers")
+    @classmethod
+    def _each_once(cls, values: tuple[Any, ...]) -> tuple[Any, ...]:
+        # A value listed twice would repeat whole combinations under one label.
+        for index, value in enumerate(values):
+            if value in values[:index]:
+                raise ValueError(f"{value!r} is listed twice (positions {values.index(value)} and {index})")
+        return values
+
 
 class Scenario(_Frozen):
     """A design problem: the inputs of Fig. 1, validated before anything runs."""
 
-    name: str = Field(default="scenario", description="Short name; used for the default results folder.")
+    name: Name = Field(default="scenario", description="Short name (≤ 64 characters, no '/'); used for the default results folder.")
     description: str = Field(default="", description="Free text.")
     domain: Domain = Field(description="The localization domain (box).")
     tag_region: TagRegion = Field(default_factory=lambda: TagRegion(counts=(5, 5, 3)), description="Where tags are localized.")
@@ -258,12 +266,12 @@ class Scenario(_Frozen):
     )
     simulation: Simulation = Field(default_factory=Simulation, description="Ranging, fusion and solving.")
     energy: Energy = Field(default_factory=Energy, description="Energy and time parameters.")
-    seed: int | None = Field(default=None, ge=0, description="Random seed; none: fresh entropy, recorded in the results.")
+    seed: Integer | None = Field(default=None, ge=0, description="Random seed; none: fresh entropy, recorded in the results.")
 
     @field_validator("devices", mode="before")
     @classmethod
     def _resolve_devices(cls, devices: Any, info: ValidationInfo) -> Any:
-        from anchorplan._errors import InputError
+        from anchorplan._errors import InputError, UnknownNameError
         from anchorplan.models._device import resolve_device
 
         if not isinstance(devices, (list, tuple)):
@@ -274,7 +282,9 @@ class Scenario(_Frozen):
             try:
                 resolved.append(resolve_device(item, base))
             except InputError as exc:
-                raise InputError(f"devices[{index}]", item if isinstance(item, str) else None, exc.reason) from None
+                # A problem inside a device file names the file and its field, after the entry.
+                reason = exc.reason if isinstance(exc, UnknownNameError) else exc.message
+                raise InputError(f"devices[{index}]", item if isinstance(item, str) else None, reason) from None
         return resolved
 
     @model_validator(mode="after")

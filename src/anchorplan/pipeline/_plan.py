@@ -18,7 +18,7 @@ from anchorplan._plugins import resolve_step
 from anchorplan.models._scenario import Scenario
 from anchorplan.pipeline._combinations import Combination, RangingGroup, enumerate_combinations
 from anchorplan.pipeline._evaluate import Evaluator
-from anchorplan.pipeline._layouts import anchor_layouts, tag_positions
+from anchorplan.pipeline._layouts import anchor_layouts, strategy_options, tag_positions
 from anchorplan.pipeline._optimized import SearchContext
 from anchorplan.pipeline._strategies import build_candidates
 from anchorplan.pipeline._tasks import GroupTask, SolveStep, planned_solves
@@ -177,19 +177,10 @@ def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size:
 def searched_arrangements(scenario: Scenario, strategies: Mapping[str, Callable[..., Any]]) -> dict[str, tuple[int, Callable[..., Any], dict[str, Any]]]:
     """Arrangements whose strategy searches per ranging group (it has ``searches = True``):
     label → (index, strategy, validated options)."""
-    from anchorplan.models._loading import validate_model
-
     found = {}
     for index, arrangement in enumerate(scenario.arrangements):
-        strategy = resolve_step(arrangement.strategy, strategies, f"arrangements[{index}].strategy")
-        if not getattr(strategy, "searches", False):
-            continue
-        options = dict(arrangement.options)
-        model = getattr(strategy, "options_model", None)
-        if model is not None:
-            try:
-                validate_model(model, options)
-            except InputError as exc:
-                raise InputError(f"arrangements[{index}].options.{exc.field}", exc.value, exc.reason) from None
-        found[arrangement.name] = (index, strategy, options)
+        field_name = f"arrangements[{index}]"
+        strategy = resolve_step(arrangement.strategy, strategies, f"{field_name}.strategy")
+        if getattr(strategy, "searches", False):
+            found[arrangement.name] = (index, strategy, strategy_options(strategy, arrangement, field_name))
     return found
