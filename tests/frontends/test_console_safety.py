@@ -20,13 +20,14 @@ def _write(tmp_path, data) -> str:
 
 
 def test_brackets_in_scenario_and_device_names_are_printed_as_written(tiny_data, tmp_path):
-    # "[/x]" closes a tag that was never opened: as markup it raises rich.errors.MarkupError
+    # unescaped, "[bold]" would be taken as a style and vanish from the line ("[/x]", which
+    # raised rich.errors.MarkupError, is no longer a valid name: names become file names)
     lab = get_device_preset("decawave-trek1000").model_dump(mode="json") | {"name": "[lab]"}
-    tiny_data |= {"name": "[/x]", "devices": [lab]}
+    tiny_data |= {"name": "[bold]site", "devices": [lab]}
     out = tmp_path / "results"
     run = runner.invoke(app, ["design", _write(tmp_path, tiny_data), "--out", str(out), "--no-figures"])
     assert run.exit_code == 0, run.output
-    assert "[/x]: recommendation" in run.output
+    assert "[bold]site: recommendation" in run.output
     assert "device [lab]," in run.output
     assert json.loads((out / "summary.json").read_text())  # the run completed and wrote its folder
 
