@@ -77,6 +77,9 @@ def design(
     solver: Optional[list[str]] = typer.Option(None, "--solver", help="Solver(s) to use instead of the scenario's."),
     figures: bool = typer.Option(True, "--figures/--no-figures", help="Write PNG figures."),
     resume: bool = typer.Option(True, "--resume/--no-resume", help="Keep finished work in <out>.partial/ and reuse it after an interruption."),
+    executor: str = typer.Option("serial", "--executor", help="Where the simulation runs: serial (this process), processes (a local pool) or dask (a Dask cluster, docs/cluster.md); same numbers on each."),
+    workers: Optional[int] = typer.Option(None, "--workers", help="Worker processes of --executor processes, or of dask's embedded cluster (default: one per core)."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Address of a running Dask scheduler (tcp://host:8786) for --executor dask; without it, an embedded local cluster."),
 ) -> None:
     """Simulate every combination of a scenario and recommend the optimal one (paper eq. 3-4)."""
     from anchorplan.frontends.results import write_results
@@ -108,6 +111,9 @@ def design(
     inputs = referenced_files(source) if source.is_file() else []
     refuse_overwriting_inputs(inputs, folders={"--out": folder},
                               scratch={"--out (its checkpoint folder)": partial} if partial else None)
+    from anchorplan.pipeline import make_executor
+
+    runner = make_executor(executor, workers, scheduler)  # refused before the progress bar shows
     started = time.perf_counter()
     with Progress(
         TextColumn("[bold]simulating[/]"), BarColumn(), MofNCompleteColumn(), TextColumn("solves"),
@@ -119,7 +125,7 @@ def design(
             bar.update(task, completed=done, total=total)
 
         try:
-            result = run_design(loaded, seed, progress=progress, checkpoint_dir=partial)
+            result = run_design(loaded, seed, progress=progress, checkpoint_dir=partial, executor=runner)
         except KeyboardInterrupt:
             bar.stop()
             kept = f"; finished work is kept in {partial} — rerun the same command to resume" if partial else ""

@@ -3,7 +3,9 @@
 from anchorplan.pipeline._combinations import Combination, RangingGroup, enumerate_combinations
 from anchorplan.pipeline._design import PERTURBATIONS, DesignChain, design
 from anchorplan.pipeline._evaluate import GroupOutcome, evaluate_group
-from anchorplan.pipeline._execute import CheckpointedExecutor, Executor, SerialExecutor
+from anchorplan.pipeline._execute import EXECUTORS, CheckpointedExecutor, Executor, SerialExecutor, make_executor
+from anchorplan.pipeline._executors_dask import DaskExecutor
+from anchorplan.pipeline._executors_processes import ProcessExecutor
 from anchorplan.pipeline._plan import DesignPlan, group_key, plan_design
 from anchorplan.pipeline._score_layout import LayoutScore, score_layout
 from anchorplan.pipeline._tasks import GroupTask, run_task
@@ -25,16 +27,19 @@ __all__ = [
     "Candidates",
     "CheckpointedExecutor",
     "Combination",
+    "DaskExecutor",
     "DesignChain",
     "DesignPlan",
     "DesignResult",
     "Executor",
+    "EXECUTORS",
     "FUSIONS",
     "Fused",
     "GroupOutcome",
     "GroupTask",
     "LayoutScore",
     "PERTURBATIONS",
+    "ProcessExecutor",
     "RangingGroup",
     "Recommendation",
     "Selection",
@@ -48,6 +53,7 @@ __all__ = [
     "explicit",
     "farthest_point_order",
     "group_key",
+    "make_executor",
     "mean_position",
     "mean_range",
     "plan_design",

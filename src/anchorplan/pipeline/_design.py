@@ -18,11 +18,12 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from anchorplan._errors import InputError
 from anchorplan._plugins import resolve_step
 from anchorplan.models._scenario import Scenario
 from anchorplan.pipeline._assemble import assemble_result
 from anchorplan.pipeline._checkpoint import Checkpoint
-from anchorplan.pipeline._execute import CheckpointedExecutor, Executor, SerialExecutor
+from anchorplan.pipeline._execute import CheckpointedExecutor, Executor, make_executor
 from anchorplan.pipeline._fusion import FUSIONS
 from anchorplan.pipeline._plan import DesignPlan, ResolvedSteps, plan_design
 from anchorplan.pipeline._result import DesignResult
@@ -59,9 +60,17 @@ class DesignChain:
         ``perturb(ideal (T, K) [m], device, n_repeats, keys (T,) uint64, bias_mode) -> (T, R, K) [m]``.
     chunk_size : int, optional
         Most simulated ranges held at once; default the scenario's ``simulation.chunk_size``.
-    executor : Executor, optional
-        Runs the planned tasks (default :class:`SerialExecutor`); any object with
-        ``run(tasks, on_progress, on_done) -> outcomes in plan order``.
+    executor : str or Executor, optional
+        Runs the planned tasks: ``"serial"`` (default, this process), ``"processes"`` (a local
+        pool) or ``"dask"`` (a ``dask.distributed`` cluster), or any object with
+        ``run(tasks, on_progress, on_done) -> outcomes in plan order``. The numbers do not
+        depend on it (nor on ``workers``).
+    workers : int, optional
+        Worker processes of ``"processes"`` or of dask's embedded ``LocalCluster`` (default:
+        one per core).
+    scheduler : str, optional
+        Address of a running Dask scheduler (``"tcp://host:8786"``), with ``executor="dask"``;
+        without it an embedded ``LocalCluster`` runs the tasks.
     """
 
     strategies: Mapping[str, Callable[..., np.ndarray]] = field(default_factory=dict)
@@ -69,7 +78,9 @@ class DesignChain:
     fusions: Mapping[str, Callable[..., Any]] = field(default_factory=dict)
     perturbation: str | Callable[..., np.ndarray] = "uniform-gaussian"
     chunk_size: int | None = None
-    executor: Executor | None = None
+    executor: str | Executor | None = None
+    workers: int | None = None
+    scheduler: str | None = None
 
     def _registries(self) -> tuple[dict, dict, dict]:
         return (
@@ -132,6 +143,14 @@ class DesignChain:
             loads them instead of recomputing, so an interrupted run loses nothing it had
             finished.
         """
+        if self.executor is None or isinstance(self.executor, str):
+            # built first: a bad name or a missing extra is refused before anything is planned
+            executor = make_executor(self.executor or "serial", self.workers, self.scheduler)
+        elif self.workers is not None or self.scheduler is not None:
+            raise InputError("workers" if self.workers is not None else "scheduler", self.workers or self.scheduler,
+                             "set on the executor object itself (given only with an executor name)")
+        else:
+            executor = self.executor
         plan = self.plan(scenario, seed)
         total, done = plan.total_solves, 0
 
@@ -141,7 +160,6 @@ class DesignChain:
             if progress is not None:
                 progress(done, total)
 
-        executor = self.executor if self.executor is not None else SerialExecutor()
         store = Checkpoint(checkpoint_dir, self.fingerprint(scenario, plan.seed)) if checkpoint_dir else None
         if store is not None:
             executor = CheckpointedExecutor(executor, store)
@@ -178,6 +196,8 @@ def design(
     """Run the design tool on ``scenario`` (paper Fig. 2) and return a :class:`DesignResult`.
 
     ``steps`` are :class:`DesignChain` parameters (``strategies``, ``solvers``, ``fusions``,
-    ``perturbation``, ``chunk_size``).
+    ``perturbation``, ``chunk_size``, ``executor``, ``workers``, ``scheduler``), e.g.
+    ``design(scenario, executor="processes", workers=2)`` or
+    ``design(scenario, executor="dask", scheduler="tcp://host:8786")``.
     """
     return DesignChain(**steps).run(scenario, seed, progress=progress, checkpoint_dir=checkpoint_dir)

@@ -50,6 +50,7 @@ def evaluate_group(
     bias_mode: str,
     chunk_size: int,
     on_chunk: Callable[[int], None] | None = None,
+    first_tag: int = 0,
 ) -> GroupOutcome:
     """Simulate one ranging group over all tag points and fuse with every evaluator.
 
@@ -69,10 +70,14 @@ def evaluate_group(
         Most simulated ranges (tags × repeats × anchors) held at once.
     on_chunk : callable, optional
         Called with the number of position solves finished after each chunk.
+    first_tag : int
+        Index of ``tag_positions[0]`` in the group's tag points: a slice of a group's tags
+        draws the same numbers as the whole group does for those tags (tag ``i`` uses
+        ``tag_keys(group_key, first_tag + i)``), so a group can be split across workers.
     """
     n_tags, n_anchors = len(tag_positions), len(anchor_positions)
     tags_per_chunk = max(1, chunk_size // max(1, n_repeats * n_anchors))
-    keys_all = tag_keys(group_key, np.arange(n_tags))
+    keys_all = tag_keys(group_key, first_tag + np.arange(n_tags))
     out = {(e.fusion, e.solver): np.empty((n_tags, 3)) for e in evaluators}
     solves = {(e.fusion, e.solver): 0 for e in evaluators}
     failed = {(e.fusion, e.solver): 0 for e in evaluators}

@@ -4,13 +4,17 @@ An executor is any object with ``run(tasks, on_progress=None, on_done=None) -> l
 returns one :class:`~anchorplan.pipeline._evaluate.GroupOutcome` per task, in the order of
 ``tasks`` whatever order they finished in. :class:`SerialExecutor` runs them here, one after
 another; :class:`CheckpointedExecutor` wraps any executor so that each finished task is saved
-as it completes and a rerun computes only what is missing.
+as it completes and a rerun computes only what is missing. :func:`make_executor` builds one by
+name — ``serial``, ``processes`` (a local pool, :mod:`._executors_processes`) or ``dask`` (a
+``dask.distributed`` cluster, :mod:`._executors_dask`) — for ``--executor`` and
+``design(executor=...)``.
 """
 
 from __future__ import annotations
 
 from typing import Callable, Protocol, Sequence
 
+from anchorplan._errors import InputError
 from anchorplan.pipeline._checkpoint import Checkpoint
 from anchorplan.pipeline._evaluate import GroupOutcome
 from anchorplan.pipeline._tasks import GroupTask, run_task
@@ -78,3 +82,42 @@ class CheckpointedExecutor:
 
         computed = dict(zip((t.index for t in missing), self.inner.run(missing, on_progress, save)))
         return [found[t.index] if t.index in found else computed[t.index] for t in tasks]
+
+
+#: Executors by name (``--executor``).
+EXECUTORS = ("serial", "processes", "dask")
+
+
+def make_executor(name: str = "serial", workers: int | None = None, scheduler: str | None = None) -> Executor:
+    """The executor called ``name`` (one of :data:`EXECUTORS`).
+
+    Parameters
+    ----------
+    name : str
+        ``"serial"`` (this process), ``"processes"`` (a local pool) or ``"dask"``.
+    workers : int, optional
+        Worker processes of ``processes`` or of dask's embedded ``LocalCluster`` (default:
+        one per core); refused for ``serial``.
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://host:8786``); only with ``dask``.
+    """
+    if name not in EXECUTORS:
+        raise InputError("executor", name, f"unknown executor; valid names are: {', '.join(EXECUTORS)}")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise InputError("workers", workers, "must be a whole number ≥ 1")
+    if workers is not None and name == "serial":
+        raise InputError("workers", workers, "only with executor 'processes' or 'dask' (serial runs here)")
+    if scheduler is not None and name != "dask":
+        raise InputError("scheduler", scheduler, "only with executor 'dask'")
+    if scheduler is not None and workers is not None:
+        raise InputError("workers", workers, "sets the size of the embedded cluster; with a scheduler "
+                         "address the cluster's own workers run the tasks")
+    if name == "serial":
+        return SerialExecutor()
+    if name == "processes":
+        from anchorplan.pipeline._executors_processes import ProcessExecutor
+
+        return ProcessExecutor(workers)
+    from anchorplan.pipeline._executors_dask import DaskExecutor
+
+    return DaskExecutor(scheduler, workers)

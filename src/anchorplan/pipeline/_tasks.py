@@ -88,11 +88,15 @@ class GroupTask:
         return [(e.fusion, e.solver) for e in self.evaluators]
 
 
-def run_task(task: GroupTask, on_chunk: Callable[[int], None] | None = None) -> GroupOutcome:
-    """Simulate one task (ideal ranges → perturbation → positioning → fusion)."""
+def run_task(task: GroupTask, on_chunk: Callable[[int], None] | None = None, first_tag: int = 0) -> GroupOutcome:
+    """Simulate one task (ideal ranges → perturbation → positioning → fusion).
+
+    ``first_tag``: index of ``task.tag_positions[0]`` among the group's tag points, for a task
+    that holds a slice of them (its numbers equal those rows of the whole task's).
+    """
     return evaluate_group(
         task.anchor_positions, task.tag_positions, task.device, task.n_repeats, task.key,
-        list(task.evaluators), task.perturb, task.bias_mode, task.chunk_size, on_chunk,
+        list(task.evaluators), task.perturb, task.bias_mode, task.chunk_size, on_chunk, first_tag,
     )
 
 
