@@ -6,6 +6,7 @@ import functools
 from typing import Any, Callable, TypeVar
 
 import typer
+from rich.markup import escape
 from rich.console import Console
 
 from anchorplan._errors import InputError
@@ -33,7 +34,7 @@ def reports_input_errors(function: F) -> F:
         try:
             return function(*args, **kwargs)
         except InputError as exc:
-            error_console.print(f"[bold red]error:[/] {exc.message}", highlight=False, markup=True)
+            error_console.print(f"[bold red]error:[/] {escape(exc.message)}", highlight=False, markup=True)
             raise typer.Exit(EXIT_BAD_INPUT) from None
 
     return wrapper  # type: ignore[return-value]
