@@ -48,7 +48,7 @@ def reference(scenario, tmp_path):
 
 @pytest.fixture(scope="module")
 def client():
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0",
                                   silence_logs=40) as cluster, distributed.Client(cluster, set_as_default=False) as c:
         yield c
 
@@ -59,7 +59,7 @@ def pool():
         yield executor
 
 
-@pytest.mark.parametrize("workers, target", [(2, None), (16, None), (1, 1), (2, 70), (3, 10**9)])
+@pytest.mark.parametrize("workers, target", [(2, None), (16, None), (1, 1), (2, 300), (3, 10**9)])
 def test_pieces_and_batches_give_the_whole_tasks_outcomes(scenario, workers, target):
     tasks = ap.DesignChain().plan(scenario).tasks
     submissions = plan_submissions(tasks, workers, target)
@@ -83,12 +83,13 @@ def test_pieces_and_batches_give_the_whole_tasks_outcomes(scenario, workers, tar
 
 def test_submission_sizes_follow_the_target(scenario):
     tasks = ap.DesignChain().plan(scenario).tasks
-    cost = task_cost(tasks[0])  # 24 tags × (10 solves + 10 draws)
-    assert cost == 24 * 20
+    cost = task_cost(tasks[0])  # 24 tags × (10 solves + 10 draws) × 4 anchors
+    assert cost == 24 * 20 * 4
     assert len(plan_submissions(tasks, 2, 10**9)) == 1  # everything in one batch
-    split = plan_submissions(tasks, 2, cost // 4)
-    assert len(split) == 4 * len(tasks) and all(len(s.pieces) == 1 and len(s.pieces[0].work.tag_positions) == 6 for s in split)
-    assert sum(s.n_solves for s in split) == sum(t.n_solves for t in tasks)
+    four = [task for task in tasks if len(task.anchor_positions) == 4]
+    split = plan_submissions(four, 2, cost // 4)
+    assert len(split) == 4 * len(four) and all(len(s.pieces) == 1 and len(s.pieces[0].work.tag_positions) == 6 for s in split)
+    assert sum(s.n_solves for s in split) == sum(t.n_solves for t in four)
 
 
 def test_beyond_sigma_fraction_of_pieces_adds_up(scenario):
@@ -98,11 +99,11 @@ def test_beyond_sigma_fraction_of_pieces_adds_up(scenario):
     task = dataclasses.replace(tasks[0], device=short)
     whole = run_task(task)
     assert 0 < whole.beyond_sigma_fraction < 1
-    parts = [(p.first_tag, p.outcome) for s in plan_submissions([task], 2, 70) for p in run_submission(s)]
+    parts = [(p.first_tag, p.outcome) for s in plan_submissions([task], 2, 300) for p in run_submission(s)]
     assert len(parts) > 1 and merge_pieces(task, parts).beyond_sigma_fraction == whole.beyond_sigma_fraction
 
 
-@pytest.mark.parametrize("batch", [None, 70])
+@pytest.mark.parametrize("batch", [None, 300])
 def test_every_executor_writes_the_same_files(scenario, reference, client, pool, tmp_path, batch):
     pool.batch_solves = batch
     assert _files(ap.design(scenario, executor=pool), tmp_path / "processes") == reference
@@ -153,7 +154,7 @@ def test_a_killed_dask_worker_is_replaced_and_the_files_are_the_same(scenario, r
             os.kill(pid, signal.SIGKILL)
             killed.append(address)
 
-    dask = DaskExecutor(client=client, batch_solves=12)  # ≈ 80 submissions
+    dask = DaskExecutor(client=client, batch_solves=50)  # ≈ 80 submissions
     result = ap.design(scenario, executor=dask, progress=kill_one_worker)
     assert killed and _files(result, tmp_path / "dask") == reference
     with pytest.raises(ProcessLookupError):

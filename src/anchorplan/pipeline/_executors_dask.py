@@ -54,7 +54,7 @@ class DaskExecutor:
     client : distributed.Client, optional
         A client to use as it is (neither started nor closed here); overrides ``scheduler``.
     batch_solves : int, optional
-        Work per submission [solves + draws] (default: see :func:`plan_submissions`).
+        Work per submission [ranges: (solves + draws) × anchors] (default: see :func:`plan_submissions`).
     numba_threads : int, optional
         Threads of the numba kernels in each Dask task; default cores / workers on the embedded
         cluster, the workers' own setting (``NUMBA_NUM_THREADS``) on a given one.
@@ -95,8 +95,10 @@ class DaskExecutor:
             return
         workers = self.workers or default_workers()
         with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+                                      host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                                      silence_logs=logging.ERROR) as cluster, \
                 distributed.Client(cluster, set_as_default=False) as client:
+            client.register_plugin(_ignore_ctrl_c(distributed), name="anchorplan-ignore-ctrl-c")
             yield client, workers, self.numba_threads or threads_per_worker(workers)
 
     def run(self, tasks: Sequence[GroupTask], on_progress=None, on_done=None) -> list[GroupOutcome]:
@@ -120,6 +122,22 @@ class DaskExecutor:
                 client.cancel(futures)
                 raise
         return gather.outcomes()
+
+
+def _ignore_ctrl_c(distributed):
+    """A worker plugin that leaves Ctrl-C to the client: the embedded cluster's workers share
+    its terminal, and would otherwise each print a traceback while the client shuts them down.
+    (Defined here so that importing this module does not need ``distributed``; it ships by value.)"""
+
+    class IgnoreCtrlC(distributed.WorkerPlugin):
+        def setup(self, worker) -> None:
+            import signal
+            import threading
+
+            if threading.current_thread() is threading.main_thread():
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    return IgnoreCtrlC()
 
 
 def _slots(client: Any) -> int:

@@ -45,7 +45,7 @@ class ProcessExecutor:
     workers : int, optional
         Worker processes (default: one per core).
     batch_solves : int, optional
-        Work per submission [solves + draws] (default: see :func:`plan_submissions`).
+        Work per submission [ranges: (solves + draws) × anchors] (default: see :func:`plan_submissions`).
     numba_threads : int, optional
         Threads of each worker's numba kernels (default: cores / workers, at least 1).
 

@@ -13,8 +13,8 @@ end, and a lost worker loses all of one). So the executors of :mod:`._executors_
 and :class:`Gatherer` puts each finished task back together from its pieces, reports progress
 and the finished task, and returns the outcomes in plan order — never in completion order.
 
-The cost of a task counts its position solves and its random draws:
-``cost = n_solves + n_tags · n_repeats``; the target is
+The cost of a task counts the anchor ranges its position solves and random draws touch:
+``cost = (n_solves + n_tags · n_repeats) · n_anchors``; the target is
 ``clamp(total cost / (PIECES_PER_WORKER · workers), MIN_COST, MAX_COST)``.
 """
 
@@ -30,12 +30,13 @@ import numpy as np
 from anchorplan.pipeline._evaluate import GroupOutcome
 from anchorplan.pipeline._tasks import GroupTask, run_task
 
-#: Pieces aimed at per worker: enough to even out the last round, few enough to keep overhead low.
-PIECES_PER_WORKER = 8
-#: Smallest submission [solves + draws]: ≈ 0.2 s of Levenberg–Marquardt on one core.
-MIN_COST = 300_000
-#: Largest piece [solves + draws]: ≈ 10 s of Levenberg–Marquardt on one core.
-MAX_COST = 20_000_000
+#: Pieces aimed at per worker: enough to even out the last round (≤ 1/16 of a worker's share
+#: idle at the end), few enough that the ≈ 1–10 ms per submission stays negligible.
+PIECES_PER_WORKER = 16
+#: Smallest submission [ranges]: ≈ 0.2 s of Levenberg–Marquardt on one core.
+MIN_COST = 2_000_000
+#: Largest piece [ranges]: ≈ 10 s of Levenberg–Marquardt on one core.
+MAX_COST = 120_000_000
 
 
 @dataclass(frozen=True)
@@ -82,8 +83,8 @@ class PieceResult:
 
 
 def task_cost(task: GroupTask) -> int:
-    """Work of a task [solves + draws]: ``n_solves + n_tags · n_repeats``."""
-    return int(task.n_solves + len(task.tag_positions) * task.n_repeats)
+    """Work of a task [ranges]: ``(n_solves + n_tags · n_repeats) · n_anchors``."""
+    return int((task.n_solves + len(task.tag_positions) * task.n_repeats) * len(task.anchor_positions))
 
 
 def plan_submissions(tasks: Sequence[GroupTask], workers: int, target: int | None = None) -> list[Submission]:
@@ -95,7 +96,7 @@ def plan_submissions(tasks: Sequence[GroupTask], workers: int, target: int | Non
     workers : int
         Worker slots that will run them (sets the default target).
     target : int, optional
-        Cost per submission [solves + draws]; default
+        Cost per submission [ranges]; default
         ``clamp(total / (PIECES_PER_WORKER · workers), MIN_COST, MAX_COST)``.
     """
     total = sum(task_cost(task) for task in tasks)
