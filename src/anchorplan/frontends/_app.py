@@ -6,6 +6,7 @@ import functools
 from typing import Any, Callable, TypeVar
 
 import typer
+from rich.markup import escape
 from rich.console import Console
 from rich.markup import escape
 

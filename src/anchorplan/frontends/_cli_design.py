@@ -89,6 +89,9 @@ def design(
     figures: bool = typer.Option(True, "--figures/--no-figures", help="Write PNG figures."),
     report: bool = typer.Option(True, "--report/--no-report", help="Write report.html (interactive, self-contained)."),
     resume: bool = typer.Option(True, "--resume/--no-resume", help="Keep finished work in <out>.partial/ and reuse it after an interruption."),
+    executor: str = typer.Option("serial", "--executor", help="Where the simulation runs: serial (this process), processes (a local pool) or dask (a Dask cluster, docs/cluster.md); same numbers on each."),
+    workers: Optional[int] = typer.Option(None, "--workers", help="Worker processes of --executor processes, or of dask's embedded cluster (default: one per core)."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Address of a running Dask scheduler (tcp://host:8786) for --executor dask; without it, an embedded local cluster."),
 ) -> None:
     """Simulate every combination of a scenario and recommend the optimal one (paper eq. 3-4)."""
     from anchorplan.frontends.results import write_results
@@ -120,6 +123,9 @@ def design(
     inputs = referenced_files(source) if source.is_file() else []
     refuse_overwriting_inputs(inputs, folders={"--out": folder},
                               scratch={"--out (its checkpoint folder)": partial} if partial else None)
+    from anchorplan.pipeline import make_executor
+
+    runner = make_executor(executor, workers, scheduler)  # refused before the progress bar shows
     started = time.perf_counter()
     # the bar starts with the first finished chunk: a refusal raised while the run still
     # checks its layouts and solver options is the only line printed
@@ -153,7 +159,8 @@ def design(
             task = None
 
     try:
-        result = run_design(loaded, seed, progress=progress, checkpoint_dir=partial, search_progress=search_progress)
+        result = run_design(loaded, seed, progress=progress, checkpoint_dir=partial, search_progress=search_progress,
+                            executor=runner)
     except KeyboardInterrupt:
         stop_bar()
         kept = f"; finished work is kept in {partial} — rerun the same command to resume" if partial else ""
