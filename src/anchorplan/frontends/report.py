@@ -107,12 +107,8 @@ def paper_tables_html(data: dict[str, Any]) -> str:
     return "\n".join(out) + "</section>"
 
 
-def render_report(data: dict[str, Any]) -> str:
-    """The whole page as one string."""
-    meta = data["meta"]
-    css = (ASSETS / "report.css").read_text(encoding="utf-8")
-    script = (ASSETS / "report.js").read_text(encoding="utf-8")
-    title = html.escape(f"{meta['scenario']}: anchorplan design report")
+def page_start(title: str, css: str) -> str:
+    """The head of a report page (plotly.js embedded) up to its open ``<header>``; ``title`` escaped."""
     return f"""<!DOCTYPE html>
 <html lang="en">
 <head>
@@ -124,7 +120,16 @@ def render_report(data: dict[str, Any]) -> str:
 </head>
 <body>
 <header><h1>{title}</h1>
-<p>{html.escape(meta['description'])}</p>
+"""
+
+
+def render_report(data: dict[str, Any]) -> str:
+    """The whole page as one string."""
+    meta = data["meta"]
+    css = (ASSETS / "report.css").read_text(encoding="utf-8")
+    script = (ASSETS / "report.js").read_text(encoding="utf-8")
+    title = html.escape(f"{meta['scenario']}: anchorplan design report")
+    return page_start(title, css) + f"""<p>{html.escape(meta['description'])}</p>
 <p class="meta">anchorplan {html.escape(meta['version'])} · seed {meta['seed']} · {meta['n_tags']} tag points ·
 {meta['n_combinations']} combinations · objective: {html.escape(meta['objective'])}</p>
 <nav><a href="#recommendation">recommendation</a> · <a href="#room">3-D view</a> · <a href="#curves">ECDF and F(N)</a> ·

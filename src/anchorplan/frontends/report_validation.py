@@ -16,7 +16,7 @@ import pandas as pd
 
 from anchorplan._errors import InputError
 from anchorplan.frontends._report_data import plain_frame
-from anchorplan.frontends.report import ASSETS, REPORT_NAME, _json_for_script, plotly_js
+from anchorplan.frontends.report import ASSETS, REPORT_NAME, _json_for_script, page_start
 
 #: CSV tables embedded when present (``static_localizations.csv`` and ``epochs.csv`` feed the 3-D view).
 TABLES = ("static_points.csv", "static_localizations.csv", "waypoints.csv", "paths.csv", "epochs.csv")
@@ -61,18 +61,7 @@ def render_validation_report(data: dict[str, Any]) -> str:
     notes = "".join(f"<li>{html.escape(n)}</li>" for n in summary.get("notes", ()))
     device = summary["device"]["name"] if isinstance(summary.get("device"), dict) else summary.get("device")
     sim = summary.get("simulation", {})
-    return f"""<!DOCTYPE html>
-<html lang="en">
-<head>
-<meta charset="utf-8">
-<meta name="viewport" content="width=device-width, initial-scale=1">
-<title>{title}</title>
-<style>{css}</style>
-<script>{plotly_js()}</script>
-</head>
-<body>
-<header><h1>{title}</h1>
-<p>{html.escape(summary.get('description', ''))}</p>
+    return page_start(title, css) + f"""<p>{html.escape(summary.get('description', ''))}</p>
 <p class="meta">anchorplan {html.escape(data['version'])} · {html.escape(str(summary['kind']))} experiment · device {html.escape(str(device))} ·
 solver {html.escape(str(summary.get('solver')))} · {sim.get('repeats', '—')} repeats, {sim.get('bias_realisations', '—')} bias realisations,
 seed {sim.get('seed', '—')}</p>
