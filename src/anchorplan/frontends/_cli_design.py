@@ -226,7 +226,7 @@ def strategies() -> None:
     for title, registry in (("arrangement strategies", ARRANGEMENT_STRATEGIES), ("solvers", SOLVERS), ("fusion rules", FUSIONS)):
         table = Table("name", "what it does", title=title)
         for key, function in registry.items():
-            table.add_row(escape(key), escape((function.__doc__ or "").strip().splitlines()[0]))
+            table.add_row(escape(key), escape(((function.__doc__ or "").strip().splitlines() or [""])[0]))
         console.print(table)
 
 

@@ -47,3 +47,7 @@ def main() -> None:
         if stop.code == EXIT_INTERRUPTED and not _app.interruption_reported:
             _interrupted()
         raise
+
+
+if __name__ == "__main__":  # python -m anchorplan.frontends.cli
+    main()
