@@ -318,6 +318,8 @@ def make_case(pick: Chooser, device_only: bool = False) -> Case:
             _mutate_data(device, pick, DEVICE_PATHS, case, "device")
         else:
             _mutate_data(scenario, pick, SCENARIO_PATHS, case, "scenario")
+    # what the files finally hold: a non-finite value that a later mutation deleted is not there
+    case.non_finite = _contains_non_finite(scenario) or (device is not None and _contains_non_finite(device))
     case.data = scenario
     case.scenario = dump(scenario)
     case.device = dump(device) if device is not None else None

@@ -69,10 +69,15 @@ trip count is below 16 only if it needs no run-time alias check, and the anchor 
 ranges from a second array; 16 lanes are also several vectors in flight per instruction, which
 hides the sqrt/division latency."""
 
-# Reassociation lets LLVM vectorise the anchor sums, and error_model="numpy" drops the
-# ZeroDivisionError branch of each 1/d that would otherwise block it. NaN/inf semantics are kept
-# (no nnan/ninf) because a NaN range must come back as a non-finite cost.
-FASTMATH = {"reassoc", "contract", "nsz"}
+# Contraction (fused multiply-add) is the speed-up that is kept; error_model="numpy" drops the
+# ZeroDivisionError branch of each 1/d that would otherwise block vectorisation. NaN/inf
+# semantics are kept (no nnan/ninf) because a NaN range must come back as a non-finite cost.
+# No "reassoc": with reassociation *and* contraction, the code numba compiles in a fresh process
+# and the code it loads from its cache fused different operations, so the first run after a cache
+# wipe differed from later ones in the last bits (and a cold worker pool from its parent). Without
+# it both are bit-identical (tests/positioning/test_cache_determinism.py), at about 10 % of LM's
+# throughput.
+FASTMATH = {"contract", "nsz"}
 RUNNING = 0
 CONVERGED = 1
 STOPPED = 2
