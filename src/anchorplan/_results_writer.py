@@ -2,7 +2,9 @@
 
 :meth:`DesignResult.save` lives in the pipeline, the writer (tables, figures, report) in the
 front-ends; the pipeline must not import front-ends, so the writer registers itself here when
-its module is imported (``import anchorplan`` does) and ``save`` looks it up.
+its module is imported and ``save`` looks it up. ``import anchorplan`` imports nothing until a
+name is used, so when no writer is registered yet the default one
+(:mod:`anchorplan.frontends.results`) is imported here, on first use.
 """
 
 from __future__ import annotations
@@ -22,5 +24,7 @@ def register_results_writer(writer: Callable[..., Path]) -> Callable[..., Path]:
 def write_results_folder(result: Any, folder: str | Path, **options: Any) -> Path:
     """Write ``result``'s folder with the registered writer (see :func:`anchorplan.write_results`)."""
     if not _WRITER:
-        raise RuntimeError("no results writer registered: import anchorplan (it registers anchorplan.write_results)")
+        import importlib
+
+        importlib.import_module("anchorplan.frontends.results")  # registers write_results
     return _WRITER[0](result, folder, **options)

@@ -74,3 +74,19 @@ def test_example_and_devices_commands():
     assert devices.exit_code == 0
     for name in ("decawave-trek1000", "bespoon", "ubisense"):
         assert name in devices.output
+
+
+def _save_in_a_pool_worker(args):
+    import anchorplan as ap
+
+    data, folder = args
+    return sorted(p.name for p in ap.design(ap.Scenario.model_validate(data)).save(folder, figures=True).iterdir())
+
+
+def test_results_can_be_saved_inside_a_pool_worker(tiny_data, tmp_path):
+    # a daemonic worker may not fork the figure and report writers: they run in turn there
+    import multiprocessing
+
+    with multiprocessing.get_context("fork").Pool(1) as pool:
+        names = pool.map(_save_in_a_pool_worker, [(tiny_data, str(tmp_path / "out"))])[0]
+    assert "summary.json" in names and "report.html" in names and "ecdf_curves.png" in names

@@ -245,11 +245,14 @@ def run_side_by_side(tasks: list[Callable[[], object]]) -> None:
     Rendering figures and the report is most of the time a design run spends after simulating;
     the tasks only write files into the staging folder, so a forked child needs nothing sent back.
     A failing child fails the whole write (and so leaves the old results folder in place).
+    Inside a daemonic process (a ``multiprocessing.Pool`` worker, where a user may save results
+    from a parallel sweep) no child may be started, so the tasks run one after another there.
     """
     import multiprocessing
     import os
 
-    if len(tasks) < 2 or (os.cpu_count() or 1) < 2 or "fork" not in multiprocessing.get_all_start_methods():
+    if (len(tasks) < 2 or (os.cpu_count() or 1) < 2 or "fork" not in multiprocessing.get_all_start_methods()
+            or multiprocessing.current_process().daemon):
         for task in tasks:
             task()
         return
