@@ -76,17 +76,42 @@ def test_example_and_devices_commands():
         assert name in devices.output
 
 
-def _save_in_a_pool_worker(args):
+POOL_SCRIPT = """
+import multiprocessing
+import sys
+
+import yaml
+
+
+def save(arguments):
     import anchorplan as ap
 
-    data, folder = args
-    return sorted(p.name for p in ap.design(ap.Scenario.model_validate(data)).save(folder, figures=True).iterdir())
+    scenario, folder = arguments
+    return sorted(p.name for p in ap.design(ap.load_scenario(scenario)).save(folder, figures=True).iterdir())
+
+
+if __name__ == "__main__":
+    with multiprocessing.get_context("spawn").Pool(1) as pool:
+        print(" ".join(pool.map(save, [(sys.argv[1], sys.argv[2])])[0]))
+"""
 
 
 def test_results_can_be_saved_inside_a_pool_worker(tiny_data, tmp_path):
-    # a daemonic worker may not fork the figure and report writers: they run in turn there
-    import multiprocessing
+    # a pool worker is daemonic and may not start the forked figure and report writers: they run in
+    # turn there; the pool runs in a fresh interpreter (no fork of this multi-threaded test process)
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
 
-    with multiprocessing.get_context("fork").Pool(1) as pool:
-        names = pool.map(_save_in_a_pool_worker, [(tiny_data, str(tmp_path / "out"))])[0]
+    scenario = tmp_path / "tiny.yaml"
+    scenario.write_text(yaml.safe_dump(tiny_data))
+    script = tmp_path / "pool.py"
+    script.write_text(POOL_SCRIPT)
+    src = str(Path(__file__).resolve().parents[2] / "src")
+    environment = {**os.environ, "PYTHONPATH": os.pathsep.join([src, os.environ.get("PYTHONPATH", "")])}
+    run = subprocess.run([sys.executable, str(script), str(scenario), str(tmp_path / "out")], env=environment,
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    names = run.stdout.split()
     assert "summary.json" in names and "report.html" in names and "ecdf_curves.png" in names
