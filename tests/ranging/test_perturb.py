@@ -78,3 +78,10 @@ def test_different_seeds_differ_and_same_seed_repeats():
 
 def test_sigma_beyond_last_bin_uses_last_sigma():
     np.testing.assert_allclose(DEVICE.sigma_at(np.array([0.0, 4.99, 5.0, 9.0, 50.0])), [0.02, 0.02, 0.05, 0.05, 0.05])
+
+
+def test_one_combination_key_equals_its_place_in_the_spawned_list():
+    from anchorplan.ranging import combination_key
+
+    keys = combination_keys(20230915, 7)
+    assert [combination_key(20230915, i) for i in range(7)] == list(keys)

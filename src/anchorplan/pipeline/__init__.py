@@ -6,7 +6,7 @@ from anchorplan.pipeline._evaluate import GroupOutcome, evaluate_group
 from anchorplan.pipeline._execute import EXECUTORS, CheckpointedExecutor, Executor, SerialExecutor, make_executor
 from anchorplan.pipeline._executors_dask import DaskExecutor
 from anchorplan.pipeline._executors_processes import ProcessExecutor
-from anchorplan.pipeline._plan import DesignPlan, group_key, plan_design
+from anchorplan.pipeline._plan import DesignPlan, plan_design
 from anchorplan.pipeline._score_layout import LayoutScore, score_layout
 from anchorplan.pipeline._tasks import GroupTask, run_task
 from anchorplan.pipeline._fusion import FUSIONS, Fused, mean_position, mean_range
@@ -52,7 +52,6 @@ __all__ = [
     "even_fill",
     "explicit",
     "farthest_point_order",
-    "group_key",
     "make_executor",
     "mean_position",
     "mean_range",

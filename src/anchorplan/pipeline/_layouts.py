@@ -57,9 +57,9 @@ def anchor_layouts(
     for index, arrangement in enumerate(scenario.arrangements):
         field = f"arrangements[{index}]"
         strategy = resolve_step(arrangement.strategy, registry, f"{field}.strategy")
-        options = strategy_options(strategy, arrangement, field)
-        if getattr(strategy, "searches", False):  # planned per ranging group (pipeline/_plan.py)
+        if getattr(strategy, "searches", False):  # planned (and its options checked) per ranging group: _plan.py
             continue
+        options = strategy_options(strategy, arrangement, field)
         for n in scenario.anchors.values:
             try:
                 positions = np.asarray(strategy(n, candidates, scenario.domain, **options), float)

@@ -21,6 +21,7 @@ from anchorplan.pipeline._evaluate import Evaluator
 from anchorplan.pipeline._layouts import anchor_layouts, strategy_options, tag_positions
 from anchorplan.pipeline._optimized import SearchContext
 from anchorplan.pipeline._strategies import build_candidates
+from anchorplan.ranging import combination_key
 from anchorplan.pipeline._tasks import GroupTask, SolveStep, planned_solves
 
 
@@ -89,17 +90,6 @@ class DesignPlan:
         return int(sum(task.n_solves for task in self.tasks))
 
 
-def group_key(seed: int, group_index: int) -> np.uint64:
-    """Random-stream key of ranging group ``group_index`` of a run seeded with ``seed``.
-
-    The same as ``SeedSequence(seed).spawn(n)[group_index]`` for any n > group_index (see
-    :func:`anchorplan.ranging.combination_keys`), so a key does not depend on how many groups
-    the run has after it.
-    """
-    child = np.random.SeedSequence(seed, spawn_key=(group_index,))
-    return np.uint64(child.generate_state(1, np.uint64)[0])
-
-
 def evaluators_for(scenario: Scenario, fusions, solvers, solver_steps, fusion_steps) -> tuple[Evaluator, ...]:
     """The (fusion, solver) pairs of a task, fusion outer, solver inner (the table's order)."""
     sim = scenario.simulation
@@ -141,7 +131,7 @@ def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size:
     def add_task(group: RangingGroup, anchors: np.ndarray, finalist: int | None = None) -> int:
         tasks.append(GroupTask(
             index=len(tasks), group=group.index, anchor_positions=anchors, tag_positions=tags,
-            device=group.device, n_repeats=group.n_repeats, key=group_key(seed, group.index),
+            device=group.device, n_repeats=group.n_repeats, key=combination_key(seed, group.index),
             evaluators=evaluators, perturb=steps.perturb, bias_mode=sim.bias_mode, chunk_size=chunk_size,
             n_solves=planned_solves(len(tags), group.n_repeats, sim.fusion, len(sim.solvers)), finalist=finalist,
         ))
@@ -154,7 +144,7 @@ def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size:
             continue
         index, strategy, options = searched[group.arrangement]
         context = SearchContext(tags, group.device, group.n_repeats, sim.bias_mode,
-                                tuple(scenario.target.error_thresholds), int(group_key(seed, group.index)))
+                                tuple(scenario.target.error_thresholds), int(combination_key(seed, group.index)))
         field_name = f"arrangements[{index}]"
         try:
             finalists = tuple(strategy(group.n_anchors, candidates, scenario.domain, context=context, **options))

@@ -100,7 +100,8 @@ def score_layout(
     LayoutScore
     """
     from anchorplan.pipeline._design import DesignChain
-    from anchorplan.pipeline._plan import evaluators_for, group_key
+    from anchorplan.pipeline._plan import evaluators_for
+    from anchorplan.ranging import combination_key
     from anchorplan.pipeline._layouts import tag_positions
     from anchorplan.pipeline._tasks import planned_solves
 
@@ -122,7 +123,7 @@ def score_layout(
     evaluators = evaluators_for(scenario, (fusion,), (solver,), steps.solvers, steps.fusions)
     task = GroupTask(
         index=0, group=stream, anchor_positions=anchors, tag_positions=tags, device=chosen_device,
-        n_repeats=repeats, key=group_key(int(seed), stream), evaluators=evaluators, perturb=steps.perturb,
+        n_repeats=repeats, key=combination_key(int(seed), stream), evaluators=evaluators, perturb=steps.perturb,
         bias_mode=sim.bias_mode, chunk_size=chain.chunk_size or sim.chunk_size,
         n_solves=planned_solves(len(tags), repeats, (fusion,), 1),
     )

@@ -2,6 +2,6 @@
 
 from anchorplan.ranging._ideal import ideal_ranges
 from anchorplan.ranging._perturb import BIAS_MODES, perturb_ranges
-from anchorplan.ranging._streams import combination_keys, tag_keys
+from anchorplan.ranging._streams import combination_key, combination_keys, tag_keys
 
-__all__ = ["BIAS_MODES", "combination_keys", "ideal_ranges", "perturb_ranges", "tag_keys"]
+__all__ = ["BIAS_MODES", "combination_key", "combination_keys", "ideal_ranges", "perturb_ranges", "tag_keys"]

@@ -78,6 +78,17 @@ def combination_keys(seed: int | np.random.SeedSequence | None, n_combinations: 
     )
 
 
+def combination_key(seed: int, index: int) -> np.uint64:
+    """Key of combination (ranging group) ``index`` of a run seeded with ``seed``.
+
+    The same as ``combination_keys(seed, n)[index]`` for any n > index (a SeedSequence's child
+    ``i`` does not depend on how many are spawned), so a key does not depend on how many groups
+    the run has after it.
+    """
+    child = np.random.SeedSequence(seed, spawn_key=(index,))
+    return np.uint64(child.generate_state(1, np.uint64)[0])
+
+
 def tag_keys(combination_key: int | np.uint64, tag_index: np.ndarray) -> np.ndarray:
     """Keys of the (combination, tag point) work items, ``(n_tags,) uint64``.
 
