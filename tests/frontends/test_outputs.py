@@ -4,6 +4,7 @@ import hashlib
 import json
 
 import pandas as pd
+import pytest
 import yaml
 from typer.testing import CliRunner
 
@@ -80,6 +81,7 @@ POOL_SCRIPT = """
 import multiprocessing
 import sys
 
+import pytest
 import yaml
 
 
@@ -115,3 +117,32 @@ def test_results_can_be_saved_inside_a_pool_worker(tiny_data, tmp_path):
     assert run.returncode == 0, run.stderr
     names = run.stdout.split()
     assert "summary.json" in names and "report.html" in names and "ecdf_curves.png" in names
+
+
+def test_ctrl_c_while_waiting_for_the_writers_stops_them_first(tmp_path):
+    # the staging folder is deleted right after: no writer may still be running then
+    import multiprocessing
+    import signal
+    import time
+
+    from anchorplan.frontends.results import run_side_by_side
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return
+    marker = tmp_path / "late.txt"
+
+    def slow_writer():
+        time.sleep(3)
+        marker.write_text("written after the parent gave up")
+
+    previous = signal.signal(signal.SIGALRM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    signal.setitimer(signal.ITIMER_REAL, 0.5)  # Ctrl-C while the parent waits in join()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run_side_by_side([lambda: None, slow_writer])
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    assert multiprocessing.active_children() == []
+    time.sleep(3.5)
+    assert not marker.exists()

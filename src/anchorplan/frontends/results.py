@@ -262,13 +262,16 @@ def run_side_by_side(tasks: list[Callable[[], object]]) -> None:
         child.start()
     try:
         tasks[0]()
-    except BaseException:
-        for child in children:  # Ctrl-C or a failure here: the staging folder is discarded anyway
-            child.terminate()
-        raise
-    finally:
         for child in children:
             child.join()
+    except BaseException:
+        # Ctrl-C or a failure, here or while waiting: the staging folder is discarded next, so
+        # every child is stopped (and waited for) first, or it would write into a deleted folder
+        for child in children:
+            child.terminate()
+        for child in children:
+            child.join()
+        raise
     failed = [child.exitcode for child in children if child.exitcode != 0]
     if failed:
         raise RuntimeError(f"writing figures failed in a worker process (exit code {failed[0]})")
