@@ -237,6 +237,8 @@ def path_materials(anchors, tags,
         obstacle_box[b, 1] = vertices_x[start:stop].max()
         obstacle_box[b, 2] = vertices_y[start:stop].min()
         obstacle_box[b, 3] = vertices_y[start:stop].max()
+    o_start, o_end = np.ascontiguousarray(openings[:, 0]), np.ascontiguousarray(openings[:, 1])
+    o_low, o_high = np.ascontiguousarray(openings[:, 2]), np.ascontiguousarray(openings[:, 3])
     for i in numba.prange(n_tags):
         qx, qy, qz = tags[i, 0], tags[i, 1], tags[i, 2]
         for k in range(n_anchors):
@@ -251,7 +253,7 @@ def path_materials(anchors, tags,
                     px, py, pz, qx, qy, qz,
                     wall_ends[w, 0], wall_ends[w, 1], wall_ends[w, 2], wall_ends[w, 3], wall_half[w],
                     wall_z[w, 0], wall_z[w, 1],
-                    openings[:, 0], openings[:, 1], openings[:, 2], openings[:, 3],
+                    o_start, o_end, o_low, o_high,
                     opening_pointer[w], opening_pointer[w + 1],
                 )
                 if t >= 0.0:
