@@ -152,7 +152,7 @@ def _ring(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
 
 
 def _assemble(shapes, specs, heights, field) -> dict[str, Any]:
-    from shapely.geometry import LineString
+    from shapely.geometry import LineString, Polygon
     from shapely.ops import polygonize
 
     outline_lines = [LineString(p + ([p[0]] if closed else [])) for layer, p, closed in shapes if specs[layer].kind == "outline"]
@@ -180,8 +180,9 @@ def _assemble(shapes, specs, heights, field) -> dict[str, Any]:
             raise InputError(f"{field}.layers", None, "the outline layers hold no closed ring")
         outline = rings[0]
         plan["outline"] = [tuple(p) for p in np.asarray(outline.exterior.coords)[:-1]]
+        shell = Polygon(outline.exterior)
         plan["holes"] = [[tuple(p) for p in np.asarray(r.exterior.coords)[:-1]] for r in rings[1:]
-                         if outline.contains(r.representative_point())]
+                         if shell.contains(r.representative_point())]
     _place_openings(plan, doors, field)
     return plan
 
