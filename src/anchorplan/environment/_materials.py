@@ -59,11 +59,16 @@ class Material(BaseModel):
     @field_validator("device", mode="before")
     @classmethod
     def _resolve_device(cls, device: object, info: ValidationInfo) -> object:
+        from anchorplan._errors import InputError, UnknownNameError
         from anchorplan.models._device import resolve_device
 
         if device is None:
             return None
-        return resolve_device(device, (info.context or {}).get("base_dir", "."))
+        try:
+            return resolve_device(device, (info.context or {}).get("base_dir", "."))
+        except InputError as exc:
+            # pydantic puts the field path (site.materials.<name>.device) in front
+            raise ValueError(exc.reason if isinstance(exc, UnknownNameError) else exc.message) from None
 
 
 def dielectric(name: str, a: float, c: float, d: float, b: float = 0.0, frequency: float = UWB_FREQUENCY_GHZ,
