@@ -161,3 +161,18 @@ def test_first_stand_in_is_the_one_nearest_the_anchor():
     assert counts[0, 0].tolist() == [1, 1] and first[0, 0] == 1
     _, _, first = _kernel(anchors, tags, ends, 0.05, materials=[0, 1], stands_in=[True, False])
     assert first[0, 0] == 0
+
+
+def test_touching_and_collinear_cases_agree_exactly_with_shapely():
+    # walls and points on an integer grid: paths ending on walls, through wall ends, along walls
+    rng = np.random.default_rng(3)
+    starts = rng.integers(0, 12, (220, 2))
+    steps = rng.integers(-4, 5, (220, 2))
+    steps[(steps == 0).all(axis=1)] = (1, 0)
+    ends = np.column_stack([starts, starts + steps]).astype(float)
+    # anchors at even x, tags at odd x: no path of zero length
+    anchors = np.column_stack([2 * rng.integers(0, 6, 100), rng.integers(0, 12, 100), np.zeros(100)]).astype(float)
+    tags = np.column_stack([2 * rng.integers(0, 6, 100) + 1, rng.integers(0, 12, 100), np.zeros(100)]).astype(float)
+    _, counts, _ = _kernel(anchors, tags, ends, 0.0)
+    expected = shapely.intersects(_paths(anchors, tags)[:, None], shapely.linestrings(ends.reshape(-1, 2, 2))[None, :])
+    np.testing.assert_array_equal(counts.reshape(-1, len(ends)) > 0, expected)

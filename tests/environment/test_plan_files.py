@@ -9,6 +9,7 @@ from pathlib import Path
 import ezdxf
 import numpy as np
 import pytest
+import yaml
 
 import anchorplan
 from anchorplan.environment import SiteEnvironment, load_site, read_dxf, read_geojson
@@ -35,12 +36,19 @@ def test_bundled_office_dxf_imports_to_the_documented_walls():
     assert {opening.width for wall in site.walls for opening in wall.openings} == {1.0}
 
 
+def test_an_imported_site_reloads_from_its_dump_without_the_drawing(tmp_path):
+    site = load_site(SITES / "office-floor.yaml")
+    assert site.plan is None and site.drawing == "office-floor.dxf"
+    (tmp_path / "site.yaml").write_text(yaml.safe_dump(site.model_dump(mode="json")))
+    assert load_site(tmp_path / "site.yaml") == site
+
+
 def test_office_drawing_script_draws_the_bundled_plan(tmp_path):
     spec = importlib.util.spec_from_file_location("make_office_floor", EXAMPLES / "make_office_floor.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     module.draw(tmp_path / "office.dxf")
-    layers = load_site(SITES / "office-floor.yaml").plan.layers
+    layers = yaml.safe_load((SITES / "office-floor.yaml").read_text())["plan"]["layers"]
     assert read_dxf(tmp_path / "office.dxf", layers) == read_dxf(SITES / "office-floor.dxf", layers)
 
 

@@ -223,6 +223,7 @@ def merge_plan(data: dict[str, Any], base_dir: str | Path) -> dict[str, Any]:
     """The site's fields with its ``plan`` drawing read and merged in.
 
     The scenario's own ``outline`` wins over the drawing's; walls, obstacles and openings add up.
+    The result has no ``plan`` (its contents are now fields) and names the file in ``drawing``.
     """
     from anchorplan.environment._site import PlanFile
     from anchorplan.models._loading import first_error
@@ -248,7 +249,9 @@ def merge_plan(data: dict[str, Any], base_dir: str | Path) -> dict[str, Any]:
         plan = read_geojson(path, spec.scale or UNITS[spec.units or "m"], heights)
     else:
         raise InputError("site.plan.file", spec.file, "must be a .dxf or .geojson file")
-    merged = dict(data)
+    # the drawing is read once: the site keeps what it held, so a dumped site reloads without it
+    merged = {key: value for key, value in data.items() if key != "plan"}
+    merged["drawing"] = str(spec.file)
     if "outline" not in merged:
         if "outline" not in plan:
             raise InputError("site.outline", None, "missing: give an outline, or an 'outline' layer in the drawing")

@@ -158,7 +158,12 @@ def _material_entries(materials: Any) -> Any:
 class Site(_Frozen):
     """A floor plan: outline (holes allowed), walls, openings, obstacles, rooms, tag regions, anchor places."""
 
-    plan: PlanFile | None = Field(default=None, description="A drawing to import walls, obstacles, doors and the outline from.")
+    plan: PlanFile | None = Field(
+        default=None,
+        description="A drawing to import walls, obstacles, doors and the outline from; read when the site loads, "
+        "its contents become the fields below (so a saved site holds them, and `drawing` names the file).",
+    )
+    drawing: str = Field(default="", description="The drawing the plan was imported from (informative; set on import).")
     outline: tuple[PlanPoint, ...] = Field(min_length=3, description="Outer boundary: centre line of the outer walls [m].")
     holes: tuple[tuple[PlanPoint, ...], ...] = Field(default=(), description="Holes in the plan (courtyards, shafts) [m].")
     floor: Coordinate = Field(default=0.0, description="Height of the floor [m].")
