@@ -8,7 +8,7 @@ import pytest
 import anchorplan
 
 PACKAGE = Path(anchorplan.__file__).parent
-SCIENCE = ("pipeline", "positioning", "ranging", "statistics", "geometry", "analysis")
+SCIENCE = ("pipeline", "positioning", "ranging", "statistics", "geometry", "analysis", "environment")
 
 
 def imported_modules(path: Path) -> set[str]:

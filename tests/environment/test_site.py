@@ -145,3 +145,16 @@ def test_stand_in_device_is_indexed_per_pair():
     assert [d.name for d in environment.stand_in_devices] == ["decawave-trek1000"]
     effects = environment.path_effects(np.array([[1.0, 5.0, 1.0], [12.0, 5.0, 1.0]]), np.array([[19.0, 5.0, 1.0]]))
     assert effects.condition_device.tolist() == [[0, -1]]
+
+
+def test_stand_in_from_a_calibrated_file_relative_to_the_scenario(tmp_path):
+    import yaml
+
+    device = {"accuracy": 0.1, "sigma_bin_edges": [0.0, 50.0], "sigma": [0.05]}
+    (tmp_path / "fitted.yaml").write_text(yaml.safe_dump({"conditions": {
+        "LOS": {"name": "fitted-los", **device}, "NLOS": {"name": "fitted-nlos", **device, "bias_offset": 0.3}}}))
+    data = {"outline": [[0, 0], [20, 0], [20, 10], [0, 10]], "walls": [{"points": [[10, 0], [10, 10]], "material": "lab-wall"}],
+            "materials": {"lab-wall": {"device": {"file": "fitted.yaml", "condition": "NLOS"}}}}
+    site = validate_model(Site, data, context={"base_dir": str(tmp_path)})
+    (stand_in,) = SiteEnvironment(site).stand_in_devices
+    assert stand_in.name == "fitted-nlos" and stand_in.bias_offset == 0.3
