@@ -155,3 +155,11 @@ def test_design_refuses_bad_sites(tmp_path, tiny_data, path, value, words):
     for word in words:
         assert word in lines[0], lines[0]
     assert not out.parent.exists() or not any(out.parent.iterdir())
+
+
+def test_a_site_without_tag_points_says_so():
+    from anchorplan.environment import SiteEnvironment
+
+    site = validate_model(Site, {**GOOD, "obstacles": [{"polygon": ROOM, "z": [0, 3]}], "anchor_places": {}})
+    with pytest.raises(InputError, match="site.tag_regions: hold no tag point"):
+        SiteEnvironment(site).tag_points()

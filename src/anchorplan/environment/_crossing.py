@@ -27,13 +27,13 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _orient(ax: float, ay: float, bx: float, by: float, cx: float, cy: float) -> float:
     # twice the signed area of (a, b, c): > 0 when c lies left of a → b
     return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _within(ax: float, ay: float, bx: float, by: float, cx: float, cy: float) -> bool:
     # c, collinear with a and b, lies within their bounding box
     return min(ax, bx) <= cx <= max(ax, bx) and min(ay, by) <= cy <= max(ay, by)
@@ -60,7 +60,7 @@ def segments_meet(px: float, py: float, qx: float, qy: float,
     return False
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _clip(low: float, high: float, start: float, step: float, t0: float, t1: float) -> tuple[float, float]:
     # the t-interval of [t0, t1] where low ≤ start + t·step ≤ high (empty: t0 > t1)
     if step == 0.0:

@@ -7,6 +7,7 @@ from functools import cached_property
 import numpy as np
 import shapely
 
+from anchorplan._errors import InputError
 from anchorplan.environment._base import Environment
 from anchorplan.environment._crossing import path_materials
 from anchorplan.environment._geometry import KernelArrays, WallSegment, kernel_arrays, wall_segments
@@ -54,6 +55,14 @@ class SiteEnvironment(Environment):
     def _plan(self) -> shapely.Polygon:
         return plan_polygon(self.site)
 
+    def _grown(self, tolerance: float) -> shapely.Polygon:
+        # the plan widened by ``tolerance`` [m], built once per tolerance
+        grown = self.__dict__.setdefault("_grown_plans", {})
+        if tolerance not in grown:
+            grown[tolerance] = self._plan.buffer(tolerance) if tolerance > 0 else shapely.Polygon(self._plan)
+            shapely.prepare(grown[tolerance])
+        return grown[tolerance]
+
     @property
     def bounds(self) -> np.ndarray:
         low_x, low_y, high_x, high_y = self._plan.bounds
@@ -61,7 +70,7 @@ class SiteEnvironment(Environment):
 
     def contains(self, points: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
         points = np.atleast_2d(np.asarray(points, float))
-        shape = self._plan.buffer(tolerance) if tolerance > 0 else self._plan
+        shape = self._grown(tolerance)
         inside = shapely.intersects_xy(shape, points[:, 0], points[:, 1])
         return inside & (points[:, 2] >= self.site.floor - tolerance) & (points[:, 2] <= ceilings(self.site, points[:, :2]) + tolerance)
 
@@ -104,8 +113,12 @@ class SiteEnvironment(Environment):
         return Candidates(positions[first], planes[first])
 
     def tag_points(self) -> np.ndarray:
-        """Tag points (n, 3) [m] of the site's tag regions."""
-        return tag_points(self.site, self.segments)
+        """Tag points (n, 3) [m] of the site's tag regions (an :class:`InputError` when there are none)."""
+        points = tag_points(self.site, self.segments)
+        if not len(points):
+            raise InputError("site.tag_regions", None, "hold no tag point: every grid point is off the plan, "
+                             "inside a wall or obstacle, or above the ceiling (a finer spacing or other heights?)")
+        return points
 
     def __repr__(self) -> str:
         return f"SiteEnvironment({len(self.segments)} wall pieces, {len(self.site.obstacles)} obstacles)"
