@@ -42,3 +42,14 @@ def test_every_default_names_its_source_and_is_frozen():
         assert material.name == name and material.source
     with pytest.raises(TypeError):
         DEFAULT_MATERIALS["glass"] = Material(name="glass")  # type: ignore[index]
+
+
+@pytest.mark.parametrize("first", ["anchorplan.environment", "anchorplan.environment._crossing", "anchorplan.models"])
+def test_imports_in_any_order(first):
+    # the scenario imports the environment, and the environment's materials the device model
+    import subprocess
+    import sys
+
+    code = f"import {first}; import anchorplan.environment, anchorplan.models; print('ok')"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.stdout.strip() == "ok", done.stderr[-2000:]

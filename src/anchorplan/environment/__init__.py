@@ -5,6 +5,9 @@ anchor–tag path (:meth:`Environment.path_effects`). A :class:`Site` is the ``s
 scenario; :class:`SiteEnvironment` turns it into an environment.
 """
 
+# The scenario model imports this package, and this package's Material uses the device model:
+# loading anchorplan.models first lets either be imported first without a circular import.
+import anchorplan.models  # noqa: F401  (isort: skip)
 from anchorplan.environment._base import BoxEnvironment, Environment
 from anchorplan.environment._effects import PathEffects
 from anchorplan.environment._materials import DEFAULT_MATERIALS, Material, dielectric
