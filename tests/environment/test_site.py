@@ -158,3 +158,19 @@ def test_stand_in_from_a_calibrated_file_relative_to_the_scenario(tmp_path):
     site = validate_model(Site, data, context={"base_dir": str(tmp_path)})
     (stand_in,) = SiteEnvironment(site).stand_in_devices
     assert stand_in.name == "fitted-nlos" and stand_in.bias_offset == 0.3
+
+
+def test_effects_do_not_depend_on_how_tags_are_split():
+    site = validate_model(Site, {
+        "outline": [[0, 0], [20, 0], [20, 10], [0, 10]],
+        "walls": [{"points": [[10, 0], [10, 10]], "material": "concrete", "thickness": 0.2, "openings": [{"position": 4, "width": 1}]},
+                  {"points": [[0, 5], [10, 5]], "material": "brick", "z": [0, 2]}],
+        "obstacles": [{"polygon": [[13, 3], [15, 3], [15, 7], [13, 7]], "z": [0, 1.8], "material": "wooden-shelf"}]})
+    environment = SiteEnvironment(site)
+    tags = environment.tag_points()
+    anchors = environment.candidate_places().positions
+    whole = environment.path_effects(anchors, tags)
+    parts = [environment.path_effects(anchors, tags[i:i + 37]) for i in range(0, len(tags), 37)]
+    for name in ("bias", "sigma", "attenuation", "crossings", "condition_device"):
+        np.testing.assert_array_equal(np.concatenate([getattr(p, name) for p in parts]), getattr(whole, name))
+    assert 0 < whole.line_of_sight.mean() < 1
