@@ -8,8 +8,7 @@ The plan: 250 random walls 1–12 m long over 50 × 50 m, random anchors and tag
 each run). Both sides answer the same question for every (path, wall): does the path's plan view
 meet the wall's centre line; the kernel also measures the path inside each crossed wall's slab,
 height-aware. The kernel is timed after a warm-up call (numba compiles on first use, or loads
-its cache); shapely on a slice of the tags when the full problem would take long, its rate
-measured on that slice. Target (issue 9): ≥ 10 million pair checks/s on 2 cores.
+its cache), best of three; shapely once, on the same problem. Target (issue 9): ≥ 10 million pair checks/s on 2 cores.
 """
 
 from __future__ import annotations
@@ -67,23 +66,22 @@ def main() -> None:
     rate = checks / best
 
     walls = shapely.linestrings(ends.reshape(-1, 2, 2))
-    shapely_tags = tags[: max(1, min(n_tags, 2_000_000 // (n_walls * n_anchors)))]
+    shapely_tags = tags
     paths = shapely.linestrings(np.stack([np.repeat(anchors[None, :, :2], len(shapely_tags), 0),
                                           np.repeat(shapely_tags[:, None, :2], n_anchors, 1)], axis=2).reshape(-1, 2, 2))
     started = time.perf_counter()
     crossed = shapely.intersects(paths[:, None], walls[None, :])
     shapely_time = time.perf_counter() - started
     shapely_rate = crossed.size / shapely_time
-    # the same answer on the slice both ran (per material: any wall of it crossed)
-    kernel_crossed = counts[: len(shapely_tags)].reshape(-1, counts.shape[-1]).sum(axis=1)
-    agree = np.array_equal(kernel_crossed, crossed.sum(axis=1))
+    # the same answer: walls crossed per path
+    agree = np.array_equal(counts.reshape(-1, counts.shape[-1]).sum(axis=1), crossed.sum(axis=1))
 
     print(f"cores: {os.cpu_count()}, numba threads: {__import__('numba').get_num_threads()}")
     print(f"problem: {n_walls} walls × {n_anchors} anchors × {n_tags} tags = {checks:,} pair checks")
     print(f"kernel first call (compile or cache load): {first_call:.2f} s")
     print(f"kernel:  {best:.3f} s  → {rate / 1e6:.1f} M pair checks/s (target ≥ {TARGET / 1e6:.0f} M: {'met' if rate >= TARGET else 'MISSED'})")
     print(f"shapely: {shapely_time:.3f} s for {crossed.size:,} checks → {shapely_rate / 1e6:.2f} M pair checks/s")
-    print(f"ratio kernel / shapely: {rate / shapely_rate:.0f}×; crossings per path agree on the shared slice: {agree}")
+    print(f"ratio kernel / shapely: {rate / shapely_rate:.1f}×; walls crossed per path agree: {agree}")
 
 
 if __name__ == "__main__":
