@@ -64,6 +64,7 @@ def test_the_good_site_is_accepted():
     ("holes", [[[20, 20], [21, 20], [21, 21]]], ["site.outline", "Hole lies outside shell"]),
     ("walls.0.points", [[5, 0], [5, 12]], ["site.walls[0].points", "leaves the plan"]),
     ("walls.0.points", [[5, 0], [5, 0], [5, 6]], ["site.walls[0].points", "repeats"]),
+    ("walls", [{"id": "a", "points": [[5, 0], [5, 6]]}, {"id": "a", "points": [[6, 0], [6, 6]]}], ["site.walls[1].id", "names another wall"]),
     ("walls.0.material", "adamantium", ["site.walls[0].material", "adamantium", "unknown material", "concrete"]),
     ("walls.0.thickness", -0.1, ["site.walls.0.thickness", "greater than 0"]),
     ("walls.0.thicknes", 0.1, ["site.walls.0.thicknes", "unknown key"]),

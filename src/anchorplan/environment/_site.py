@@ -225,7 +225,6 @@ class Site(_Frozen):
         return [wall.id or f"w{index}" for index, wall in enumerate(self.walls)]
 
 
-
 def load_site(path: str) -> Site:
     """A :class:`Site` from a YAML file of its fields; relative plan files start at its folder."""
     from pathlib import Path

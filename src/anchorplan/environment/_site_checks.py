@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
@@ -47,8 +48,11 @@ def check_site(site: "Site") -> None:
         shape = polygon(room.polygon, f"site.rooms[{index}].polygon")
         if not near_plan.covers(shape):
             raise InputError(f"site.rooms[{index}].polygon", None, "reaches outside the plan's outline")
+    ids = site.wall_ids
     for index, wall in enumerate(site.walls):
         field = f"site.walls[{index}]"
+        if ids[index] in ids[:index] or re.fullmatch(r"(outline|hole\d+)\.\d+", ids[index]):
+            raise InputError(f"{field}.id", ids[index], "names another wall (ids are unique; 'outline.<i>' and 'hole<j>.<i>' name outer walls)")
         line = np.asarray(wall.points, float)
         steps = np.linalg.norm(np.diff(line, axis=0), axis=1)
         if (steps <= 0.0).any():
