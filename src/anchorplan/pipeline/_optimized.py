@@ -4,7 +4,9 @@ Unlike a fixed pattern, a searched arrangement depends on the tag points, the de
 the repeats (the screen's range variance A²/3 + σ(d)²/R does), so it is planned per ranging
 group: for each (N, device, repeats) the search (:mod:`anchorplan.placement`) returns its
 best ``finalists`` placements by the screen, each becomes a task of the run, and the
-Monte-Carlo results decide among them (:mod:`._confirm`).
+Monte-Carlo results decide among them (:mod:`._confirm`). In a site, the context's
+``pair_effects`` carry what the walls and the range limits do to each (tag point, candidate)
+pair, and the screen accounts for them (docs/placement.md, "Sites").
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from anchorplan._errors import InputError
 from anchorplan.models._device import DeviceModel
 from anchorplan.models._scenario import Domain
+from anchorplan.placement._effects import PairEffects, check_effects
 
 Face = Literal["x-min", "x-max", "y-min", "y-max", "floor", "ceiling", "point"]
 
@@ -69,6 +72,12 @@ class SearchContext:
     error_thresholds : tuple of float [m]
     seed : int
         Seed of the search's restarts (derived from the run's seed and the group).
+    pair_effects : PairEffects, optional
+        Per (tag point, candidate place) pair, arrays (n_tags, n_candidates) over all the
+        candidates the strategy is given (before its ``faces`` filter): path bias [m], added
+        σ [m] (in quadrature with the device's σ(d), per measurement) and usable (bool; False:
+        out of range or link lost). None: every pair in clear line of sight and in range (the
+        box room's screen, unchanged).
     """
 
     tag_positions: np.ndarray
@@ -77,6 +86,7 @@ class SearchContext:
     bias_mode: str
     error_thresholds: tuple[float, ...]
     seed: int
+    pair_effects: PairEffects | None = None
 
 
 @dataclass(frozen=True)
@@ -96,6 +106,8 @@ class ScreenedPlacement:
         ε [m] → predicted F(ε) [-] at the scenario's error thresholds.
     found_by : str
         Which part of the search found it (enumeration, a greedy rule, a restart).
+    predicted_localized_fraction : float [-]
+        Share of the tag points the screen expects at least 4 usable anchors for.
     """
 
     positions: np.ndarray
@@ -104,6 +116,7 @@ class ScreenedPlacement:
     predicted_mean_error: float
     predicted_fraction: dict[float, float]
     found_by: str = ""
+    predicted_localized_fraction: float = 1.0
 
 
 def optimized(n_anchors: int, candidates, domain: Domain, *, context: SearchContext,
@@ -117,9 +130,13 @@ def optimized(n_anchors: int, candidates, domain: Domain, *, context: SearchCont
 
     settings = OptimizedOptions.model_validate(options)
     positions, labels = candidates.positions, np.asarray(candidates.planes, dtype=object)
+    effects = context.pair_effects
+    if effects is not None:
+        effects = check_effects(effects, len(context.tag_positions), len(positions))
     if settings.faces is not None:
         keep = np.isin(labels, settings.faces)
         positions, labels = positions[keep], labels[keep]
+        effects = None if effects is None else effects.columns(keep)
     fixed = _fixed_indices(settings.fixed, positions)
     if len(fixed) > n_anchors:
         raise InputError("options.fixed", [list(p) for p in settings.fixed],
@@ -131,13 +148,14 @@ def optimized(n_anchors: int, candidates, domain: Domain, *, context: SearchCont
         bias_mode=context.bias_mode, objective=settings.objective, threshold=thresholds,
         finalists=settings.finalists, restarts=settings.restarts, enumeration_limit=settings.enumeration_limit,
         min_spacing=settings.min_spacing, fixed=tuple(fixed), max_per_face=settings.max_per_face, seed=context.seed,
+        pair_effects=effects,
     )
     return [
         ScreenedPlacement(
             positions=np.asarray(p.positions, float), rank=rank, objective=float(p.objective_value),
             predicted_mean_error=float(p.mean_error),
             predicted_fraction={float(t): float(f) for t, f in zip(p.thresholds, p.predicted_fraction)},
-            found_by=p.found_by,
+            found_by=p.found_by, predicted_localized_fraction=p.localized_fraction,
         )
         for rank, p in enumerate(found)
     ]

@@ -4,10 +4,13 @@
 information log-det of many anchor placements from the Fisher information of the ranges;
 :func:`search_placements` picks the best N of a set of candidate places on that screen. See
 ``docs/placement.md`` for the formulas, the treatment of the affine bias and of weak geometry,
-the search and its guarantee, and the measured figures.
+the search and its guarantee, the site's per-pair effects (:class:`PairEffects`: NLOS bias and
+σ, lost ranges) and the measured figures.
 """
 
-from anchorplan.placement._screen import ScreenResult, screen_placements
+from anchorplan.placement._effects import PairEffects
+from anchorplan.placement._screen import ScreenResult, failure_error, screen_placements
 from anchorplan.placement._search import OBJECTIVES, Placement, objective_keys, search_placements
 
-__all__ = ["OBJECTIVES", "Placement", "ScreenResult", "objective_keys", "screen_placements", "search_placements"]
+__all__ = ["OBJECTIVES", "PairEffects", "Placement", "ScreenResult", "failure_error", "objective_keys",
+           "screen_placements", "search_placements"]

@@ -24,6 +24,9 @@ CDF_END = 9.0
 BLOCK = 64
 TILE = 48
 
+#: Usable ranges a 3-D solve needs: a tag with fewer in a placement is a failed localization.
+MIN_USABLE = 4
+
 #: E[r] for r ~ χ₃ [-]: the mean norm of a standard 3-D normal, √(8/π).
 MEAN_CHI3 = math.sqrt(8.0 / math.pi)
 _SQRT_2_OVER_PI = math.sqrt(2.0 / math.pi)
@@ -127,7 +130,12 @@ def _plane(points, index_row):
 @njit(cache=True)
 def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta, ill_trace, tolerance,
                   half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w, radii, radii_w, thresholds,
-                  has_bias, table, mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean, per_tag):
+                  has_bias, table, mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean, per_tag,
+                  usable, has_mask, n_fail):
+    # has_mask: pairs may be lost (usable[a, t] = 0); a tag with fewer than MIN_USABLE usable
+    # anchors fails (no error, no F, the prior's log-det), and a tag that keeps only some of the
+    # anchors is checked for the mirror ambiguity of its own anchors' plane. Without a mask
+    # these branches are skipped and the arithmetic is the unmasked screen's.
     n_k = index_sets.shape[1]
     n_t = tags.shape[0]
     n_th = thresholds.size
@@ -149,6 +157,7 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
         for k in range(n_k):
             on += on_counts[index_sets[p, k]]
         n_on[p] = on
+        n_fail[p] = 0
         for j in range(n_th):
             frac[p, j] = 0.0
     acc = np.empty((PAIR_FIELDS, TILE))
@@ -157,16 +166,24 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
     tm = np.empty(TILE)
     inv_s = np.empty(TILE)
     tf = np.empty((n_th, TILE))
+    count = np.empty(TILE)
+    failed = np.zeros(TILE, np.bool_)
+    subset = np.empty(n_k, np.int64)
+    prior_det = delta * delta * delta
     for t0 in range(0, n_t, TILE):
         nt = min(TILE, n_t - t0)
         for i in range(n_p):
             p = start + i
             acc[:n_fields, :nt] = 0.0
+            count[:nt] = 0.0
             for k in range(n_k):
                 a = index_sets[p, k]
                 for f in range(n_fields):
                     for t in range(nt):
                         acc[f, t] += terms[a, f, t0 + t]
+                if has_mask:
+                    for t in range(nt):
+                        count[t] += usable[a, t0 + t]
             for t in range(nt):
                 a00 = acc[0, t] + delta
                 a11 = acc[1, t] + delta
@@ -189,6 +206,11 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
                 cov[3, t] = m01 * inv
                 cov[4, t] = m02 * inv
                 cov[5, t] = m12 * inv
+            if has_mask:
+                for t in range(nt):
+                    failed[t] = count[t] < MIN_USABLE - 0.5
+                    if failed[t]:
+                        det[t] = prior_det  # the tag knows only the prior
             # Σ log det as the log of running products: a few logs per tile, not one per tag point.
             product = 1.0
             ill = 0
@@ -197,7 +219,7 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
                 if product > 1e150 or product < 1e-150:
                     logdet[p] += math.log(product)
                     product = 1.0
-                if cov[0, t] + cov[1, t] + cov[2, t] > ill_trace:
+                if cov[0, t] + cov[1, t] + cov[2, t] > ill_trace and not failed[t]:
                     ill += 1
             logdet[p] += math.log(product)
             n_ill[p] += ill
@@ -233,11 +255,26 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
             total = 0.0
             for t in range(nt):
                 value = tm[t]
-                if coplanar[p]:
+                if failed[t]:
+                    n_fail[p] += 1
+                    if per_tag:
+                        tag_mean[p, t0 + t] = math.inf
+                    continue
+                flat = coplanar[p]
+                nx, ny, nz = normal[i, 0], normal[i, 1], normal[i, 2]
+                ox, oy, oz = origin[i, 0], origin[i, 1], origin[i, 2]
+                if has_mask and count[t] < n_k - 0.5:
+                    # Only some anchors reach this tag: the mirror is through their own plane.
+                    c = 0
+                    for k in range(n_k):
+                        if usable[index_sets[p, k], t0 + t] > 0.5:
+                            subset[c] = index_sets[p, k]
+                            c += 1
+                    smallest, nx, ny, nz, ox, oy, oz = _plane(points, subset[:c])
+                    flat = math.sqrt(smallest / c) <= tolerance
+                if flat:
                     g = t0 + t
-                    mirror = 2.0 * abs(normal[i, 0] * (tags[g, 0] - origin[i, 0])
-                                       + normal[i, 1] * (tags[g, 1] - origin[i, 1])
-                                       + normal[i, 2] * (tags[g, 2] - origin[i, 2]))
+                    mirror = 2.0 * abs(nx * (tags[g, 0] - ox) + ny * (tags[g, 1] - oy) + nz * (tags[g, 2] - oz))
                     value = 0.5 * value + 0.5 * max(value, mirror)
                     for j in range(n_th):
                         if mirror > thresholds[j]:
@@ -250,7 +287,8 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
             mean[p] += total
     for i in range(n_p):
         p = start + i
-        mean[p] /= n_t
+        localized = n_t - n_fail[p]
+        mean[p] = mean[p] / localized if localized > 0 else math.nan
         logdet[p] /= n_t
         for j in range(n_th):
             frac[p, j] /= n_t
@@ -296,7 +334,7 @@ def _biased_tag(c, g0, g1, g2, dirs, dirs_w, radii, radii_w, thresholds, table, 
 @njit(parallel=True, cache=True)
 def screen_kernel(terms, points, on_counts, index_sets, tags, delta, ill_trace, tolerance,
                   half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w, radii, radii_w, thresholds,
-                  has_bias, table, per_tag, block):
+                  has_bias, table, per_tag, block, usable, has_mask):
     """Screen statistics of each index set (see :func:`anchorplan.placement._screen.screen_indexed`)."""
     n_p = index_sets.shape[0]
     n_t = tags.shape[0]
@@ -307,11 +345,12 @@ def screen_kernel(terms, points, on_counts, index_sets, tags, delta, ill_trace, 
     n_on = np.empty(n_p, np.int64)
     coplanar = np.empty(n_p, np.bool_)
     planarity = np.empty(n_p)
+    n_fail = np.empty(n_p, np.int64)
     tag_mean = np.empty((n_p if per_tag else 0, n_t))
     n_blocks = (n_p + block - 1) // block
     for blk in prange(n_blocks):
         _screen_block(terms, points, on_counts, index_sets, blk * block, min(n_p, (blk + 1) * block), tags,
                       delta, ill_trace, tolerance, half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w,
                       radii, radii_w, thresholds, has_bias, table, mean, frac, logdet, n_ill, n_on,
-                      coplanar, planarity, tag_mean, per_tag)
-    return mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean
+                      coplanar, planarity, tag_mean, per_tag, usable, has_mask, n_fail)
+    return mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean, n_fail

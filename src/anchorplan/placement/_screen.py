@@ -42,7 +42,8 @@ import numpy as np
 
 from anchorplan._errors import InputError
 from anchorplan.models._device import DeviceModel
-from anchorplan.placement._kernel import BLOCK, PAIR_FIELDS, chi3_table, screen_kernel
+from anchorplan.placement._effects import PairEffects, check_effects
+from anchorplan.placement._kernel import BLOCK, MEAN_CHI3, PAIR_FIELDS, chi3_table, screen_kernel
 from anchorplan.placement._rules import (
     DEFAULT_FRACTION_ORDER,
     DEFAULT_RADIAL_NODES,
@@ -59,6 +60,15 @@ MIN_VARIANCE = 1e-12
 ON_ANCHOR = 1e-9
 
 
+def failure_error(prior_std: float) -> float:
+    """Error [m] a failed tag point counts with: the prior's mean error E‖e‖ = √(8/π)·prior_std.
+
+    A tag with fewer than 4 usable ranges is not localized; "somewhere in the tag region" is
+    what the prior δ = 1/prior_std² says, and its mean error is that of N(0, prior_std² I).
+    """
+    return MEAN_CHI3 * prior_std
+
+
 @dataclass(frozen=True)
 class ScreenResult:
     """Predicted localization quality of each placement (the analytic screen).
@@ -66,12 +76,15 @@ class ScreenResult:
     Attributes
     ----------
     mean_error : (n_placements,) array [m]
-        Predicted mean error ‖e‖ over the tag points (coplanar placements penalised).
+        Predicted mean error ‖e‖ over the localized tag points (coplanar placements penalised;
+        NaN when no tag point is localized).
     predicted_fraction : (n_placements, n_thresholds) array [-]
-        Predicted F(ε_th): mean over tag points of P(‖e‖ ≤ ε_th) (coplanar ones penalised).
+        Predicted F(ε_th): mean over all tag points of P(‖e‖ ≤ ε_th), a failed one counting 0
+        (coplanar ones penalised).
     thresholds : (n_thresholds,) array [m]
     log_det : (n_placements,) array [-]
-        Mean over tag points of log det(J + δI), J in [1/m²] (information volume; larger is better).
+        Mean over tag points of log det(J + δI), J in [1/m²] (information volume; larger is better);
+        a failed tag point counts with the prior's log det δ³.
     ill_conditioned : (n_placements,) int array
         Tag points whose bound has tr C > prior_std²/2.
     tag_on_anchor : (n_placements,) int array
@@ -83,7 +96,12 @@ class ScreenResult:
     prior_std : float [m]
         Prior standard deviation behind δ = 1/prior_std² [1/m²].
     per_tag_mean_error : (n_placements, n_tags) array [m] or None
-        Predicted mean error per tag point, when asked for.
+        Predicted mean error per tag point, when asked for (+inf for a failed one).
+    failed : (n_placements,) int array or None
+        Tag points with fewer than 4 usable anchors (failed localizations); None when the screen
+        had no pair effects (then none can fail).
+    n_tag_points : int
+        Tag points screened.
     """
 
     mean_error: np.ndarray
@@ -96,9 +114,30 @@ class ScreenResult:
     planarity: np.ndarray
     prior_std: float
     per_tag_mean_error: np.ndarray | None = None
+    failed: np.ndarray | None = None
+    n_tag_points: int = 0
 
     def __len__(self) -> int:
         return len(self.mean_error)
+
+    @property
+    def localized_fraction(self) -> np.ndarray:
+        """(n_placements,) [-]: share of the tag points with at least 4 usable anchors."""
+        if self.failed is None:
+            return np.ones(len(self))
+        return 1.0 - self.failed / self.n_tag_points
+
+    @property
+    def penalised_mean_error(self) -> np.ndarray:
+        """(n_placements,) [m]: the mean error with each failed tag point counted at the prior's
+        mean error √(8/π)·prior_std (the search's mean-error key; the mean error itself when
+        none fails)."""
+        if self.failed is None or not self.failed.any():
+            return self.mean_error
+        localized = self.n_tag_points - self.failed
+        total = np.where(localized > 0, self.mean_error * localized, 0.0)
+        value = (total + self.failed * failure_error(self.prior_std)) / self.n_tag_points
+        return np.where(self.failed > 0, value, self.mean_error)
 
     @property
     def flagged(self) -> np.ndarray:
@@ -125,13 +164,17 @@ class ScreenSetup:
         return 1.0 / self.prior_std**2
 
 
-def range_variance(distance: np.ndarray, device: DeviceModel, n_repeats: int, bias_mode: str) -> np.ndarray:
+def range_variance(distance: np.ndarray, device: DeviceModel, n_repeats: int, bias_mode: str,
+                   added_sigma: np.ndarray | None = None) -> np.ndarray:
     """Variance [m²] of the repeat-averaged range error at each ideal range ``distance`` [m].
 
-    v = A²/3 + σ(d)²/R ('per-pair') or (A²/3 + σ(d)²)/R ('per-measurement'), floored at 1e-12 m².
+    v = A²/3 + σ²/R ('per-pair') or (A²/3 + σ²)/R ('per-measurement'), floored at 1e-12 m²,
+    with σ² = σ(d)² + s², s the ``added_sigma`` [m] of the path (same shape as ``distance``).
     """
     accuracy_var = device.accuracy**2 / 3.0
     sigma2 = device.sigma_at(distance) ** 2
+    if added_sigma is not None:
+        sigma2 = sigma2 + added_sigma**2
     if bias_mode == "per-pair":
         variance = accuracy_var + sigma2 / n_repeats
     else:
@@ -150,24 +193,43 @@ class PairTerms:
         u uᵀ/v (xx, yy, zz, xy, xz, yz) [1/m²] and u β/v (x, y, z) [1/m].
     on_anchor : (n_anchors,) int array
         Tag points closer than 1 nm to each anchor (they get no direction from it).
+    usable : (n_anchors, n_tags) float array [-] or None
+        1 where the pair gives a range, 0 where it is lost (then its terms are zero); None when
+        every pair is usable and no effects were given (the screen's unmasked path).
+    has_bias : bool
+        Some usable pair carries a path bias (the biased formulas are needed even for a device
+        without an affine bias).
     """
 
     positions: np.ndarray
     terms: np.ndarray
     on_anchor: np.ndarray
+    usable: np.ndarray | None = None
+    has_bias: bool = False
 
 
 def pair_terms(anchor_positions: np.ndarray, tag_positions: np.ndarray, device: DeviceModel,
-               n_repeats: int, bias_mode: str) -> PairTerms:
-    """The :class:`PairTerms` of ``anchor_positions`` (n_anchors, 3) [m] and ``tag_positions`` (n_tags, 3) [m]."""
+               n_repeats: int, bias_mode: str, effects: PairEffects | None = None) -> PairTerms:
+    """The :class:`PairTerms` of ``anchor_positions`` (n_anchors, 3) [m] and ``tag_positions`` (n_tags, 3) [m].
+
+    ``effects`` (checked by :func:`check_effects`, arrays (n_tags, n_anchors)) add their bias
+    to β, their σ in quadrature to σ(d), and zero the terms of lost pairs.
+    """
     anchors = np.ascontiguousarray(anchor_positions, dtype=float)
     diff = tag_positions[None, :, :] - anchors[:, None, :]
     distance = np.sqrt(np.einsum("atd,atd->at", diff, diff))
     on_anchor = distance < ON_ANCHOR
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = np.where(on_anchor[..., None], 0.0, diff / distance[..., None])
-    weight = 1.0 / range_variance(distance, device, n_repeats, bias_mode)
     beta = device.bias_offset + device.bias_scale * distance
+    usable = None
+    if effects is None:
+        weight = 1.0 / range_variance(distance, device, n_repeats, bias_mode)
+    else:
+        weight = 1.0 / range_variance(distance, device, n_repeats, bias_mode, effects.sigma.T)
+        weight = np.where(effects.usable.T, weight, 0.0)
+        beta = beta + effects.bias.T
+        usable = np.ascontiguousarray(effects.usable.T, dtype=float)
     ux, uy, uz = unit[..., 0], unit[..., 1], unit[..., 2]
     terms = np.stack([
         weight * ux * ux, weight * uy * uy, weight * uz * uz,
@@ -175,7 +237,8 @@ def pair_terms(anchor_positions: np.ndarray, tag_positions: np.ndarray, device: 
         weight * beta * ux, weight * beta * uy, weight * beta * uz,
     ], axis=1)
     assert terms.shape[1] == PAIR_FIELDS
-    return PairTerms(anchors, np.ascontiguousarray(terms), on_anchor.sum(axis=1).astype(np.int64))
+    has_bias = effects is not None and bool((effects.bias != 0.0).any())
+    return PairTerms(anchors, np.ascontiguousarray(terms), on_anchor.sum(axis=1).astype(np.int64), usable, has_bias)
 
 
 def screen_indexed(pairs: PairTerms, index_sets: np.ndarray, setup: ScreenSetup, per_tag: bool = False) -> ScreenResult:
@@ -194,14 +257,17 @@ def screen_indexed(pairs: PairTerms, index_sets: np.ndarray, setup: ScreenSetup,
     frac_dirs, frac_w = half_sphere_rule(setup.fraction_order)
     dirs, dirs_w = sphere_rule(setup.fraction_order)
     radii, radii_w = chi3_rule(setup.radial_nodes)
-    mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean = screen_kernel(
+    has_mask = pairs.usable is not None
+    usable = pairs.usable if has_mask else np.empty((0, 0))
+    mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean, n_fail = screen_kernel(
         pairs.terms, pairs.positions, pairs.on_anchor, np.ascontiguousarray(index_sets, dtype=np.int64),
         setup.tag_positions, setup.delta, 0.5 * setup.prior_std**2, setup.coplanar_tolerance,
         half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w, radii, radii_w, setup.thresholds,
-        setup.has_bias, chi3_table(), per_tag, _block_size(len(index_sets)),
+        setup.has_bias or pairs.has_bias, chi3_table(), per_tag, _block_size(len(index_sets)), usable, has_mask,
     )
     return ScreenResult(mean, frac, setup.thresholds, logdet, n_ill, n_on, coplanar, planarity,
-                        setup.prior_std, tag_mean if per_tag else None)
+                        setup.prior_std, tag_mean if per_tag else None, n_fail if has_mask else None,
+                        len(setup.tag_positions))
 
 
 def _block_size(n_placements: int) -> int:
@@ -254,6 +320,7 @@ def screen_placements(
     sphere_order: int = DEFAULT_SPHERE_ORDER,
     fraction_order: int = DEFAULT_FRACTION_ORDER,
     block: int = 8192,
+    pair_effects=None,
 ) -> ScreenResult:
     """Predict the localization error of many anchor placements without simulating (module doc).
 
@@ -283,6 +350,10 @@ def screen_placements(
         more exact and slower).
     block : int
         Placements per batch (bounds the memory of the pair terms of their distinct anchors).
+    pair_effects : PairEffects, optional
+        What the site adds to each pair (module doc of :mod:`anchorplan.placement._effects`),
+        arrays (n_placements, n_tags, n_anchors) (or (n_tags, n_anchors) for a single set):
+        path bias [m], added σ [m], usable (bool). Default: none (the empty room).
 
     Returns
     -------
@@ -297,6 +368,8 @@ def screen_placements(
         raise InputError("anchor_sets", None, f"must be an (n_placements, n_anchors, 3) array [m], got shape {sets.shape}")
     if not np.isfinite(sets).all():
         raise InputError("anchor_sets", None, "must be finite")
+    if pair_effects is not None:
+        return _screen_with_effects(sets, pair_effects, setup, device, int(n_repeats), bias_mode, per_tag, block)
     parts = []
     for start in range(0, max(len(sets), 1), block):
         chunk = sets[start:start + block]
@@ -305,6 +378,34 @@ def screen_placements(
         unique, inverse = _unique_rows(chunk.reshape(-1, 3))
         pairs = pair_terms(unique, setup.tag_positions, device, int(n_repeats), bias_mode)
         parts.append(screen_indexed(pairs, inverse.reshape(chunk.shape[:2]), setup, per_tag))
+    return _concatenate(parts)
+
+
+def _screen_with_effects(sets: np.ndarray, pair_effects, setup: ScreenSetup, device: DeviceModel, n_repeats: int,
+                        bias_mode: str, per_tag: bool, block: int) -> ScreenResult:
+    """:func:`screen_placements` with per-pair effects: every placement's anchors are its own
+    (the effects of one anchor place differ between placements only if its caller says so)."""
+    n_p, n_k = sets.shape[:2]
+    n_t = len(setup.tag_positions)
+    arrays = {}
+    for name in ("bias", "sigma", "usable"):
+        value = np.asarray(getattr(pair_effects, name, None))
+        if value.shape == (n_t, n_k) and n_p == 1:
+            value = value[None]
+        if value.shape != (n_p, n_t, n_k):
+            raise InputError(f"pair_effects.{name}", None, f"must be an (n_placements, n_tags, n_anchors) = "
+                             f"({n_p}, {n_t}, {n_k}) array, got {value.shape}")
+        arrays[name] = value
+    parts = []
+    for start in range(0, n_p, block):
+        chunk = sets[start:start + block]
+        # (placements, tags, anchors) → (tags, placements · anchors): one column per anchor row.
+        columns = PairEffects(*(arrays[name][start:start + block].transpose(1, 0, 2).reshape(n_t, -1)
+                                for name in ("bias", "sigma", "usable")))
+        effects = check_effects(columns, n_t, chunk.shape[0] * n_k)
+        pairs = pair_terms(chunk.reshape(-1, 3), setup.tag_positions, device, n_repeats, bias_mode, effects)
+        index = np.arange(chunk.shape[0] * n_k, dtype=np.int64).reshape(chunk.shape[:2])
+        parts.append(screen_indexed(pairs, index, setup, per_tag))
     return _concatenate(parts)
 
 
@@ -337,4 +438,5 @@ def _concatenate(parts: list[ScreenResult]) -> ScreenResult:
         join("mean_error"), join("predicted_fraction"), first.thresholds, join("log_det"),
         join("ill_conditioned"), join("tag_on_anchor"), join("coplanar"), join("planarity"),
         first.prior_std, join("per_tag_mean_error") if first.per_tag_mean_error is not None else None,
+        join("failed") if first.failed is not None else None, first.n_tag_points,
     )

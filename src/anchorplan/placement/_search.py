@@ -19,6 +19,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from anchorplan.placement._constraints import Constraints, check_options
+from anchorplan.placement._effects import check_effects
 from anchorplan.placement._screen import ScreenResult, ScreenSetup, make_setup, pair_terms, screen_indexed
 
 #: Objectives (lower key is better for all; see :func:`objective_keys`).
@@ -44,9 +45,10 @@ class Placement:
         Face of each anchor.
     objective : str
     objective_value : float
-        Predicted mean error [m], mean log det J [-] or predicted F(threshold) [-].
+        Predicted mean error [m] (failed tag points counted at √(8/π)·prior_std), mean log det J
+        [-] or predicted F(threshold) [-].
     mean_error : float [m]
-        Predicted mean error.
+        Predicted mean error over the localized tag points.
     log_det : float [-]
     thresholds : tuple of float [m]
     predicted_fraction : tuple of float [-]
@@ -59,6 +61,8 @@ class Placement:
         or "swap-neighbour".
     n_evaluated : int
         Sets the search scored in all (the same for every finalist of one search).
+    localized_fraction : float [-]
+        Share of the tag points with at least 4 usable anchors (1 without pair effects).
     """
 
     indices: np.ndarray
@@ -74,19 +78,22 @@ class Placement:
     ill_conditioned: int
     found_by: str
     n_evaluated: int
+    localized_fraction: float = 1.0
 
 
 def objective_keys(result: ScreenResult, objective: str, threshold: float | None) -> np.ndarray:
     """Search keys (lower is better) of screened placements.
 
-    mean-error: E‖e‖ [m]; log-det: −mean log det J (+1e3 when coplanar); coverage:
-    1 − F(threshold) + 1e-6 · E‖e‖/threshold (the mean error breaks ties at F = 1).
+    mean-error: E‖e‖ [m] with each failed tag point (fewer than 4 usable anchors) counted at
+    the prior's error √(8/π)·prior_std; log-det: −mean log det J, a failed tag point at the
+    prior's log det (+1e3 when coplanar); coverage: 1 − F(threshold), a failed tag point
+    counting 0 in F, + 1e-6 · E‖e‖/threshold (the mean error breaks ties at F = 1).
     """
     if objective == "mean-error":
-        return result.mean_error
+        return result.penalised_mean_error
     if objective == "log-det":
         return -result.log_det + COPLANAR_LOG_DET_PENALTY * result.coplanar
-    return 1.0 - result.predicted_fraction[:, 0] + COVERAGE_TIE_WEIGHT * result.mean_error / threshold
+    return 1.0 - result.predicted_fraction[:, 0] + COVERAGE_TIE_WEIGHT * result.penalised_mean_error / threshold
 
 
 class _Problem:
@@ -279,6 +286,7 @@ def search_placements(
     max_per_face: int | None = None,
     seed: int = 0,
     prior_std: float | None = None,
+    pair_effects=None,
 ) -> list[Placement]:
     """The best distinct placements of ``n_anchors`` anchors among the candidates (module doc).
 
@@ -315,6 +323,10 @@ def search_placements(
         Seed of the random starts: the same inputs and seed give the same placements.
     prior_std : float [m], optional
         See :func:`screen_placements`.
+    pair_effects : PairEffects, optional
+        What the site adds to each (tag point, candidate) pair, arrays (n_tags, n_candidates):
+        path bias [m], added σ [m] (in quadrature with σ(d)), usable (bool; False: no range).
+        Default: none (every pair a clear line of sight in range).
 
     Returns
     -------
@@ -335,7 +347,8 @@ def search_placements(
     first = thresholds[0] if thresholds else None
     setup = make_setup(tag_positions, device, n_repeats, bias_mode, [first] if objective == "coverage" else None,
                        prior_std)
-    pairs = pair_terms(cands, setup.tag_positions, device, int(n_repeats), bias_mode)
+    effects = None if pair_effects is None else check_effects(pair_effects, len(setup.tag_positions), len(cands))
+    pairs = pair_terms(cands, setup.tag_positions, device, int(n_repeats), bias_mode, effects)
     problem = _Problem(cands, labels, setup, pairs, constraints, objective, first)
 
     origin: dict[tuple[int, ...], str] = {}
@@ -367,7 +380,7 @@ def _describe(problem: _Problem, best, origin, origin_default: str, thresholds: 
     out = []
     for i, (row, key) in enumerate(best):
         if problem.objective == "mean-error":
-            value = float(result.mean_error[i])
+            value = float(result.penalised_mean_error[i])
         elif problem.objective == "log-det":
             value = float(result.log_det[i])
         else:
@@ -378,5 +391,6 @@ def _describe(problem: _Problem, best, origin, origin_default: str, thresholds: 
             float(result.mean_error[i]), float(result.log_det[i]), thresholds,
             tuple(float(f) for f in result.predicted_fraction[i]), bool(result.coplanar[i]),
             int(result.ill_conditioned[i]), origin.get(tuple(row), origin_default), problem.n_evaluated,
+            float(result.localized_fraction[i]),
         ))
     return out
