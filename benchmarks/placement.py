@@ -2,6 +2,7 @@
 
     python benchmarks/placement.py            # full: 100 000 placements, N = 4..12, 20 gap instances
     python benchmarks/placement.py --quick    # smoke test: 20 000 placements, N = 4, 8, 4 gap instances
+    python benchmarks/placement.py --screen   # only the screen throughput (with and without site effects)
 
 One process. The paper's room (15 × 15 × 3 m), 216 tag points on the 6 × 6 × 6 cell-centre grid,
 candidates on the four walls every 1 m at heights 0.5, 1.5, 2.5 m and a 3 m ceiling grid,
@@ -23,10 +24,10 @@ from scipy.special import erf
 
 import anchorplan as ap
 from anchorplan.geometry import tag_grid
-from anchorplan.placement import screen_placements, search_placements
+from anchorplan.placement import PairEffects, screen_placements, search_placements
 from anchorplan.placement._constraints import check_options
 from anchorplan.placement._rules import half_sphere_rule
-from anchorplan.placement._screen import make_setup, pair_terms
+from anchorplan.placement._screen import make_setup, pair_terms, screen_indexed
 from anchorplan.placement._search import OBJECTIVES, _Problem, objective_keys
 from anchorplan.ranging import perturb_ranges, tag_keys
 
@@ -85,7 +86,8 @@ def timed(function, *args, **kwargs):
 
 def screen_throughput(n_placements: int, n_baseline: int, tags, candidates) -> None:
     rng = np.random.default_rng(2024)
-    grid_sets = candidates[np.array([rng.choice(len(candidates), 8, replace=False) for _ in range(n_placements)])]
+    grid_index = np.array([rng.choice(len(candidates), 8, replace=False) for _ in range(n_placements)])
+    grid_sets = candidates[grid_index]
     wall_sets = rng.uniform([0, 0, 0.3], [15, 15, 2.9], size=(n_baseline, 8, 3))
     side = rng.integers(0, 4, size=(n_baseline, 8))
     wall_sets[..., 0] = np.where(side == 0, 0.0, np.where(side == 1, 15.0, wall_sets[..., 0]))
@@ -113,6 +115,49 @@ def screen_throughput(n_placements: int, n_baseline: int, tags, candidates) -> N
         diff = np.abs(result.mean_error[:n_baseline] / baseline - 1).max() if sets is grid_sets else float("nan")
         rate = len(sets) / best[0]
         print(f"{label:46s} {rate:13,.0f} {len(sets) / best[1]:11,.0f} {rate / numpy_rate:8.0f} {diff:15.1e}")
+    effects_ratio(grid_index, tags, candidates)
+
+
+def site_effects(tags, candidates, nlos: float, lost: float, seed: int = 7) -> PairEffects:
+    """Random per-pair effects: a ``nlos`` share of the pairs behind walls (bias 0–0.4 m, added σ
+    0–0.35 m: UTIL's wooden shelf to metal), a ``lost`` share unusable."""
+    rng = np.random.default_rng(seed)
+    shape = (len(tags), len(candidates))
+    behind = rng.random(shape) < nlos
+    return PairEffects(np.where(behind, rng.uniform(0, 0.4, shape), 0.0),
+                       np.where(behind, rng.uniform(0, 0.35, shape), 0.0), rng.random(shape) >= lost)
+
+
+def effects_ratio(grid_index, tags, candidates, runs: int = 3) -> None:
+    """The search's screen path (pair terms of the candidates once, placements as index sets)
+    without and with site effects, in one process: the cost of the mask and the NLOS bias."""
+    grid_index = grid_index[:20_000]
+    print(f"\nscreen as the search calls it (candidate pair terms once, {len(grid_index):,} index sets of 8), "
+          "without and with per-pair site effects; ratios of wall and of CPU rates to 'no effects'")
+    print(f"{'case':62s} {'placements/s':>13s} {'cpu pl./s':>11s} {'wall ratio':>10s} {'cpu ratio':>9s}")
+    cases = (("mean error", None), ("+ F(0.3), F(0.6)", [0.3, 0.6]))
+    for label, thresholds in cases:
+        setup = make_setup(tags, DEVICE, REPEATS, "per-pair", thresholds)
+        rates = {}
+        for name, effects in (("no effects", None),
+                              ("zero effects, all usable (mask on)", PairEffects.none(len(tags), len(candidates))),
+                              ("30 % NLOS σ, no bias, 10 % lost", _no_bias(site_effects(tags, candidates, 0.3, 0.1))),
+                              ("30 % NLOS σ + bias, 10 % lost", site_effects(tags, candidates, 0.3, 0.1))):
+            pairs = pair_terms(candidates, setup.tag_positions, DEVICE, REPEATS, "per-pair", effects)
+            screen_indexed(pairs, grid_index[:100], setup)  # compile / load cache
+            best = None
+            for _ in range(runs):
+                _, wall, cpu = timed(screen_indexed, pairs, grid_index, setup)
+                if best is None or wall < best[0]:
+                    best = (wall, cpu)
+            rates[name] = (len(grid_index) / best[0], len(grid_index) / best[1])
+            wall_ratio, cpu_ratio = (rates[name][i] / rates["no effects"][i] for i in (0, 1))
+            print(f"{label + ', ' + name:62s} {rates[name][0]:13,.0f} {rates[name][1]:11,.0f} {wall_ratio:10.2f} "
+                  f"{cpu_ratio:9.2f}")
+
+
+def _no_bias(effects: PairEffects) -> PairEffects:
+    return PairEffects(np.zeros_like(effects.bias), effects.sigma, effects.usable)
 
 
 def greedy_comparison(problem: _Problem) -> dict[str, float]:
@@ -228,6 +273,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="smaller runs (smoke test)")
     parser.add_argument("--end-to-end", action="store_true", help="only the end-to-end run of paper-case-study-optimized")
+    parser.add_argument("--screen", action="store_true", help="only the screen throughput, with and without site effects")
     args = parser.parse_args()
     if args.end_to_end:
         end_to_end()
@@ -235,6 +281,8 @@ def main() -> None:
     tags = tag_grid(np.zeros(3), ROOM, (6, 6, 6))
     candidates, labels = paper_candidates()
     screen_throughput(20_000 if args.quick else 100_000, 1_000 if args.quick else 5_000, tags, candidates)
+    if args.screen:
+        return
     search_times(tags, candidates, labels, [4, 8] if args.quick else list(range(4, 13)))
     gap_study(4 if args.quick else 20)
     end_to_end()

@@ -234,3 +234,15 @@ def test_lost_pairs_may_hold_any_value():
     np.testing.assert_array_equal(found[0].indices - 3, same[0].indices)
     assert found[0].objective_value == pytest.approx(same[0].objective_value, rel=1e-12)
     assert np.isfinite(found[0].objective_value)
+
+
+def test_tags_in_clear_view_keep_the_zero_mean_rule_beside_biased_ones():
+    rng = np.random.default_rng(3)
+    tags = rng.uniform([1, 1, 0.5], [9, 7, 2.5], size=(9, 3))
+    bias = np.zeros((len(tags), 6))
+    bias[::2, 1] = 0.3  # every other tag behind a wall from anchor 1
+    effects = PairEffects(bias[None], np.zeros_like(bias)[None], np.ones_like(bias, bool)[None])
+    mixed = screen_placements(ANCHORS, tags, DECAWAVE, 10, thresholds=[0.2], per_tag=True, pair_effects=effects)
+    clear = screen_placements(ANCHORS, tags, DECAWAVE, 10, thresholds=[0.2], per_tag=True)
+    np.testing.assert_array_equal(mixed.per_tag_mean_error[0, 1::2], clear.per_tag_mean_error[0, 1::2])
+    assert (mixed.per_tag_mean_error[0, ::2] > clear.per_tag_mean_error[0, ::2]).all()

@@ -127,15 +127,49 @@ def _plane(points, index_row):
     return max(rayleigh, 0.0), nx, ny, nz, cx, cy, cz
 
 
+@njit(cache=True, inline="always")
+def _may_be_flat(points, index_row, tolerance):
+    """False when the anchors' smallest principal variance λ₁ surely exceeds tolerance² (cheap).
+
+    With λ₁ ≤ λ₂ ≤ λ₃ of the scatter S (eigenvalues n times the variances), λ₂λ₃ ≤ (tr S/2)², so
+    det S > n tolerance² (tr S/2)² ⇒ λ₁ > n tolerance²: not coplanar, no eigen-solve needed.
+    """
+    n = index_row.size
+    cx = cy = cz = 0.0
+    for k in range(n):
+        a = index_row[k]
+        cx += points[a, 0]
+        cy += points[a, 1]
+        cz += points[a, 2]
+    cx /= n
+    cy /= n
+    cz /= n
+    s00 = s11 = s22 = s01 = s02 = s12 = 0.0
+    for k in range(n):
+        a = index_row[k]
+        dx, dy, dz = points[a, 0] - cx, points[a, 1] - cy, points[a, 2] - cz
+        s00 += dx * dx
+        s11 += dy * dy
+        s22 += dz * dz
+        s01 += dx * dy
+        s02 += dx * dz
+        s12 += dy * dz
+    det = s00 * (s11 * s22 - s12 * s12) - s01 * (s01 * s22 - s12 * s02) + s02 * (s01 * s12 - s11 * s02)
+    half_trace = 0.5 * (s00 + s11 + s22)
+    # 1e-9 of the bound's scale absorbs the rounding of det for exactly flat sets.
+    return det <= n * tolerance * tolerance * half_trace * half_trace + 1e-9 * half_trace**3
+
+
 @njit(cache=True)
 def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta, ill_trace, tolerance,
                   half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w, radii, radii_w, thresholds,
                   has_bias, table, mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean, per_tag,
-                  usable, has_mask, n_fail):
+                  usable, has_mask, n_fail, device_bias):
     # has_mask: pairs may be lost (usable[a, t] = 0); a tag with fewer than MIN_USABLE usable
     # anchors fails (no error, no F, the prior's log-det), and a tag that keeps only some of the
     # anchors is checked for the mirror ambiguity of its own anchors' plane. Without a mask
-    # these branches are skipped and the arithmetic is the unmasked screen's.
+    # these branches are skipped and the arithmetic is the unmasked screen's. has_bias: some pair
+    # has a bias (the g terms are needed); device_bias: every pair has (the device's affine bias).
     n_k = index_sets.shape[1]
     n_t = tags.shape[0]
     n_th = thresholds.size
@@ -225,7 +259,7 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
             n_ill[p] += ill
             tm[:nt] = 0.0
             tf[:, :nt] = 0.0
-            if not has_bias:
+            if not device_bias:
                 # Zero mean: the statistics depend on ωᵀCω only, an even function of ω.
                 for m in range(half_dirs.shape[0]):
                     x, y, z = half_dirs[m, 0], half_dirs[m, 1], half_dirs[m, 2]
@@ -248,10 +282,15 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
                             level = thresholds[j]
                             for t in range(nt):
                                 tf[j, t] += w * _chi3_cdf(level * inv_s[t], table)
-            else:
+            if has_bias:
                 for t in range(nt):
-                    _biased_tag(cov[:, t], acc[6, t], acc[7, t], acc[8, t], dirs, dirs_w, radii, radii_w,
-                                thresholds, table, tm, tf, t)
+                    # Path biases reach only the tags behind walls: the others keep the zero-mean rule.
+                    if device_bias or acc[6, t] != 0.0 or acc[7, t] != 0.0 or acc[8, t] != 0.0:
+                        if not device_bias:
+                            tm[t] = 0.0
+                            tf[:, t] = 0.0
+                        _biased_tag(cov[:, t], acc[6, t], acc[7, t], acc[8, t], dirs, dirs_w, radii, radii_w,
+                                    thresholds, table, tm, tf, t)
             total = 0.0
             for t in range(nt):
                 value = tm[t]
@@ -270,8 +309,10 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
                         if usable[index_sets[p, k], t0 + t] > 0.5:
                             subset[c] = index_sets[p, k]
                             c += 1
-                    smallest, nx, ny, nz, ox, oy, oz = _plane(points, subset[:c])
-                    flat = math.sqrt(smallest / c) <= tolerance
+                    flat = False
+                    if _may_be_flat(points, subset[:c], tolerance):
+                        smallest, nx, ny, nz, ox, oy, oz = _plane(points, subset[:c])
+                        flat = math.sqrt(smallest / c) <= tolerance
                 if flat:
                     g = t0 + t
                     mirror = 2.0 * abs(nx * (tags[g, 0] - ox) + ny * (tags[g, 1] - oy) + nz * (tags[g, 2] - oz))
@@ -334,7 +375,7 @@ def _biased_tag(c, g0, g1, g2, dirs, dirs_w, radii, radii_w, thresholds, table, 
 @njit(parallel=True, cache=True)
 def screen_kernel(terms, points, on_counts, index_sets, tags, delta, ill_trace, tolerance,
                   half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w, radii, radii_w, thresholds,
-                  has_bias, table, per_tag, block, usable, has_mask):
+                  has_bias, table, per_tag, block, usable, has_mask, device_bias):
     """Screen statistics of each index set (see :func:`anchorplan.placement._screen.screen_indexed`)."""
     n_p = index_sets.shape[0]
     n_t = tags.shape[0]
@@ -352,5 +393,5 @@ def screen_kernel(terms, points, on_counts, index_sets, tags, delta, ill_trace, 
         _screen_block(terms, points, on_counts, index_sets, blk * block, min(n_p, (blk + 1) * block), tags,
                       delta, ill_trace, tolerance, half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w,
                       radii, radii_w, thresholds, has_bias, table, mean, frac, logdet, n_ill, n_on,
-                      coplanar, planarity, tag_mean, per_tag, usable, has_mask, n_fail)
+                      coplanar, planarity, tag_mean, per_tag, usable, has_mask, n_fail, device_bias)
     return mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean, n_fail

@@ -32,6 +32,12 @@ Coplanar anchors (thickness ≤ ``coplanar_tolerance``) leave a mirror image thr
 that fits the ranges as well as the truth and that no bound shows: such placements are flagged
 and penalised as if the solver returned the mirror image (error ≈ 2h for a tag at distance h
 from the plane) half of the time: E‖e‖ → ½ E‖e‖ + ½ max(E‖e‖, 2h), F(ε) → ½ F(ε) (1 + [2h ≤ ε]).
+
+In a site, per-pair effects (:class:`~anchorplan.placement._effects.PairEffects`) add a path bias
+b_tk to β_k, an added σ s_tk in quadrature to σ(d_k) (v_k as above with σ² = σ(d_k)² + s_tk²),
+and drop lost pairs from J; a tag with fewer than 4 usable anchors is a failed localization
+(error +inf, 0 in F, left out of the mean; the search counts it at √(8/π)·prior_std), and a tag
+that keeps only some anchors gets the mirror penalty of its own anchors' plane.
 """
 
 from __future__ import annotations
@@ -264,6 +270,7 @@ def screen_indexed(pairs: PairTerms, index_sets: np.ndarray, setup: ScreenSetup,
         setup.tag_positions, setup.delta, 0.5 * setup.prior_std**2, setup.coplanar_tolerance,
         half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w, radii, radii_w, setup.thresholds,
         setup.has_bias or pairs.has_bias, chi3_table(), per_tag, _block_size(len(index_sets)), usable, has_mask,
+        setup.has_bias,
     )
     return ScreenResult(mean, frac, setup.thresholds, logdet, n_ill, n_on, coplanar, planarity,
                         setup.prior_std, tag_mean if per_tag else None, n_fail if has_mask else None,
