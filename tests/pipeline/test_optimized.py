@@ -62,3 +62,37 @@ def test_same_seed_same_placements_and_numbers(tiny_data):
         np.testing.assert_array_equal(anchors, second.searched_layouts[key])
     assert first.combinations.equals(second.combinations)
     assert first.placement_search.equals(second.placement_search)
+
+
+def test_pair_effects_follow_the_faces_filter(tiny_scenario):
+    from anchorplan.pipeline._layouts import tag_positions
+    from anchorplan.pipeline._optimized import SearchContext, optimized
+    from anchorplan.pipeline._strategies import build_candidates
+    from anchorplan.placement import PairEffects
+
+    candidates = build_candidates(tiny_scenario.anchor_places, tiny_scenario.domain)
+    tags = tag_positions(tiny_scenario)
+    device = ap.get_device_preset("decawave-trek1000")
+    labels = np.asarray(candidates.planes)
+    # The x-max wall's places are out of every tag's range; the y-max ones behind concrete.
+    usable = np.broadcast_to(labels != "x-max", (len(tags), len(labels))).copy()
+    sigma = np.where(labels == "y-max", 2.0, 0.0) * np.ones((len(tags), 1))
+    effects = PairEffects(np.zeros(usable.shape), sigma, usable)
+    context = SearchContext(tags, device, 5, "per-pair", (0.3,), 3, effects)
+    plain = SearchContext(tags, device, 5, "per-pair", (0.3,), 3)
+    faces = ("x-max", "y-max", "x-min")  # the y-min places (first in the candidates) are filtered out
+
+    def walls(placement):
+        return [labels[int(np.argmin(np.linalg.norm(candidates.positions - a, axis=1)))] for a in placement.positions]
+
+    open_room = walls(optimized(5, candidates, tiny_scenario.domain, context=plain, faces=faces, finalists=1)[0])
+    assert "x-max" in open_room and "y-max" in open_room
+    found = optimized(5, candidates, tiny_scenario.domain, context=context, faces=faces, finalists=1)[0]
+    assert "x-max" not in walls(found) and "y-min" not in walls(found)
+    assert walls(found).count("y-max") <= 1  # behind concrete: only what geometry needs off the x-min wall
+    assert found.predicted_localized_fraction == 1.0
+    # Effects over the filtered candidates only are refused: they must cover every candidate.
+    short = SearchContext(tags, device, 5, "per-pair", (0.3,), 3, effects.columns(labels != "x-min"))
+    with pytest.raises(ap.InputError) as info:
+        optimized(5, candidates, tiny_scenario.domain, context=short, faces=faces)
+    assert info.value.field.startswith("pair_effects")
