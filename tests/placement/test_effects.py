@@ -246,3 +246,25 @@ def test_tags_in_clear_view_keep_the_zero_mean_rule_beside_biased_ones():
     clear = screen_placements(ANCHORS, tags, DECAWAVE, 10, thresholds=[0.2], per_tag=True)
     np.testing.assert_array_equal(mixed.per_tag_mean_error[0, 1::2], clear.per_tag_mean_error[0, 1::2])
     assert (mixed.per_tag_mean_error[0, ::2] > clear.per_tag_mean_error[0, ::2]).all()
+
+
+def test_a_bounded_solver_is_not_penalised_for_mirror_images_outside_its_box():
+    # Anchors all at 2.5 m (a ring below the ceiling): the mirror of a tag at height z is at 5 − z.
+    ring = np.array([[0, 0, 2.5], [10, 0, 2.5], [10, 8, 2.5], [0, 8, 2.5], [5, 0, 2.5]], float)
+    tags = np.array([[3.0, 3.0, 1.0], [6.0, 5.0, 1.5], [5.0, 4.0, 2.3]])  # mirrors at 4.0, 3.5, 2.7 m
+    box = np.array([[0.0, 0.0, 0.0], ROOM])
+    free = screen_placements(ring, tags, DECAWAVE, 10, thresholds=[0.3], per_tag=True, prior_std=20.0)
+    bounded = screen_placements(ring, tags, DECAWAVE, 10, thresholds=[0.3], per_tag=True, prior_std=20.0,
+                                bounds=box)
+    assert free.coplanar[0] and bounded.coplanar[0]
+    # Above the 3 m ceiling by more than the error: the bound alone (the lifted set's, nearly).
+    lifted = ring.copy()
+    lifted[4, 2] = 2.45
+    bound = screen_placements(lifted, tags, DECAWAVE, 10, per_tag=True, prior_std=20.0).per_tag_mean_error[0]
+    np.testing.assert_allclose(bounded.per_tag_mean_error[0, :2], bound[:2], rtol=0.05)
+    assert (free.per_tag_mean_error[0, :2] > 5 * bounded.per_tag_mean_error[0, :2]).all()
+    assert bounded.per_tag_mean_error[0, 2] == free.per_tag_mean_error[0, 2]  # 2.7 m: inside, penalised
+    assert bounded.predicted_fraction[0, 0] > free.predicted_fraction[0, 0]
+    with pytest.raises(InputError) as info:
+        screen_placements(ring, tags, DECAWAVE, 10, bounds=box[::-1])
+    assert info.value.field == "bounds"

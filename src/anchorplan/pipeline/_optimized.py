@@ -78,6 +78,9 @@ class SearchContext:
         σ [m] (in quadrature with the device's σ(d), per measurement) and usable (bool; False:
         out of range or link lost). None: every pair in clear line of sight and in range (the
         box room's screen, unchanged).
+    bounds : (2, 3) array [m], optional
+        The solvers' box when the run is bounded (``simulation.bounded``): the screen then
+        does not penalise coplanar anchors for mirror images outside it. None: unbounded.
     """
 
     tag_positions: np.ndarray
@@ -87,6 +90,7 @@ class SearchContext:
     error_thresholds: tuple[float, ...]
     seed: int
     pair_effects: PairEffects | None = None
+    bounds: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -148,7 +152,7 @@ def optimized(n_anchors: int, candidates, domain: Domain, *, context: SearchCont
         bias_mode=context.bias_mode, objective=settings.objective, threshold=thresholds,
         finalists=settings.finalists, restarts=settings.restarts, enumeration_limit=settings.enumeration_limit,
         min_spacing=settings.min_spacing, fixed=tuple(fixed), max_per_face=settings.max_per_face, seed=context.seed,
-        pair_effects=effects,
+        pair_effects=effects, bounds=context.bounds,
     )
     return [
         ScreenedPlacement(

@@ -164,7 +164,7 @@ def _may_be_flat(points, index_row, tolerance):
 def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta, ill_trace, tolerance,
                   half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w, radii, radii_w, thresholds,
                   has_bias, table, mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean, per_tag,
-                  usable, has_mask, n_fail, device_bias):
+                  usable, has_mask, n_fail, device_bias, bounds, has_bounds):
     # has_mask: pairs may be lost (usable[a, t] = 0); a tag with fewer than MIN_USABLE usable
     # anchors fails (no error, no F, the prior's log-det), and a tag that keeps only some of the
     # anchors is checked for the mirror ambiguity of its own anchors' plane. Without a mask
@@ -313,9 +313,20 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
                     if _may_be_flat(points, subset[:c], tolerance):
                         smallest, nx, ny, nz, ox, oy, oz = _plane(points, subset[:c])
                         flat = math.sqrt(smallest / c) <= tolerance
+                mirror = 0.0
                 if flat:
                     g = t0 + t
-                    mirror = 2.0 * abs(nx * (tags[g, 0] - ox) + ny * (tags[g, 1] - oy) + nz * (tags[g, 2] - oz))
+                    height = nx * (tags[g, 0] - ox) + ny * (tags[g, 1] - oy) + nz * (tags[g, 2] - oz)
+                    mirror = 2.0 * abs(height)
+                    if has_bounds:
+                        # A bounded solver cannot return a mirror image that lies outside its box
+                        # by more than the tag's own error (nearer, a clamped solution can).
+                        image = (tags[g, 0] - 2.0 * height * nx, tags[g, 1] - 2.0 * height * ny,
+                                 tags[g, 2] - 2.0 * height * nz)
+                        for axis in range(3):
+                            if image[axis] < bounds[0, axis] - value or image[axis] > bounds[1, axis] + value:
+                                flat = False
+                if flat:
                     value = 0.5 * value + 0.5 * max(value, mirror)
                     for j in range(n_th):
                         if mirror > thresholds[j]:
@@ -375,7 +386,7 @@ def _biased_tag(c, g0, g1, g2, dirs, dirs_w, radii, radii_w, thresholds, table, 
 @njit(parallel=True, cache=True)
 def screen_kernel(terms, points, on_counts, index_sets, tags, delta, ill_trace, tolerance,
                   half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w, radii, radii_w, thresholds,
-                  has_bias, table, per_tag, block, usable, has_mask, device_bias):
+                  has_bias, table, per_tag, block, usable, has_mask, device_bias, bounds, has_bounds):
     """Screen statistics of each index set (see :func:`anchorplan.placement._screen.screen_indexed`)."""
     n_p = index_sets.shape[0]
     n_t = tags.shape[0]
@@ -393,5 +404,6 @@ def screen_kernel(terms, points, on_counts, index_sets, tags, delta, ill_trace, 
         _screen_block(terms, points, on_counts, index_sets, blk * block, min(n_p, (blk + 1) * block), tags,
                       delta, ill_trace, tolerance, half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w,
                       radii, radii_w, thresholds, has_bias, table, mean, frac, logdet, n_ill, n_on,
-                      coplanar, planarity, tag_mean, per_tag, usable, has_mask, n_fail, device_bias)
+                      coplanar, planarity, tag_mean, per_tag, usable, has_mask, n_fail, device_bias, bounds,
+                      has_bounds)
     return mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean, n_fail

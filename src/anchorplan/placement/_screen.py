@@ -163,6 +163,7 @@ class ScreenSetup:
     sphere_order: int = DEFAULT_SPHERE_ORDER
     fraction_order: int = DEFAULT_FRACTION_ORDER
     radial_nodes: int = DEFAULT_RADIAL_NODES
+    bounds: np.ndarray | None = None
 
     @property
     def delta(self) -> float:
@@ -270,7 +271,7 @@ def screen_indexed(pairs: PairTerms, index_sets: np.ndarray, setup: ScreenSetup,
         setup.tag_positions, setup.delta, 0.5 * setup.prior_std**2, setup.coplanar_tolerance,
         half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w, radii, radii_w, setup.thresholds,
         setup.has_bias or pairs.has_bias, chi3_table(), per_tag, _block_size(len(index_sets)), usable, has_mask,
-        setup.has_bias,
+        setup.has_bias, setup.bounds if setup.bounds is not None else np.empty((0, 3)), setup.bounds is not None,
     )
     return ScreenResult(mean, frac, setup.thresholds, logdet, n_ill, n_on, coplanar, planarity,
                         setup.prior_std, tag_mean if per_tag else None, n_fail if has_mask else None,
@@ -286,7 +287,8 @@ def _block_size(n_placements: int) -> int:
 
 def make_setup(tag_positions: np.ndarray, device: DeviceModel, n_repeats: int, bias_mode: str,
                thresholds, prior_std: float | None = None, coplanar_tolerance: float = 1e-6,
-               sphere_order: int = DEFAULT_SPHERE_ORDER, fraction_order: int = DEFAULT_FRACTION_ORDER) -> ScreenSetup:
+               sphere_order: int = DEFAULT_SPHERE_ORDER, fraction_order: int = DEFAULT_FRACTION_ORDER,
+               bounds=None) -> ScreenSetup:
     """Check the screen inputs that do not depend on the placements (raises :class:`InputError`)."""
     tags = np.ascontiguousarray(tag_positions, dtype=float)
     if tags.ndim != 2 or tags.shape[1] != 3 or len(tags) == 0:
@@ -307,10 +309,15 @@ def make_setup(tag_positions: np.ndarray, device: DeviceModel, n_repeats: int, b
     if not coplanar_tolerance >= 0:
         raise InputError("coplanar_tolerance", coplanar_tolerance, "must be ≥ 0 m")
     has_bias = device.bias_offset != 0.0 or device.bias_scale != 0.0
+    if bounds is not None:
+        bounds = np.array(bounds, dtype=float)
+        if bounds.shape != (2, 3) or not np.isfinite(bounds).all() or (bounds[0] > bounds[1]).any():
+            raise InputError("bounds", None, "must be a finite (2, 3) array [m]: minimum corner, maximum corner")
+        bounds.setflags(write=False)
     levels.setflags(write=False)
     tags.setflags(write=False)
     return ScreenSetup(tags, levels, float(prior_std), has_bias, float(coplanar_tolerance), int(sphere_order),
-                       int(fraction_order))
+                       int(fraction_order), bounds=bounds)
 
 
 def screen_placements(
@@ -328,6 +335,7 @@ def screen_placements(
     fraction_order: int = DEFAULT_FRACTION_ORDER,
     block: int = 8192,
     pair_effects=None,
+    bounds=None,
 ) -> ScreenResult:
     """Predict the localization error of many anchor placements without simulating (module doc).
 
@@ -361,13 +369,16 @@ def screen_placements(
         What the site adds to each pair (module doc of :mod:`anchorplan.placement._effects`),
         arrays (n_placements, n_tags, n_anchors) (or (n_tags, n_anchors) for a single set):
         path bias [m], added σ [m], usable (bool). Default: none (the empty room).
+    bounds : (2, 3) array [m], optional
+        The box a bounded solver keeps to (minimum, maximum corner): a coplanar set's mirror
+        image outside it by more than the tag's predicted error is not penalised.
 
     Returns
     -------
     ScreenResult
     """
     setup = make_setup(tag_positions, device, n_repeats, bias_mode, thresholds, prior_std, coplanar_tolerance,
-                       sphere_order, fraction_order)
+                       sphere_order, fraction_order, bounds)
     sets = np.asarray(anchor_sets, dtype=float)
     if sets.ndim == 2:
         sets = sets[None]

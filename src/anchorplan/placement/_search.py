@@ -287,6 +287,7 @@ def search_placements(
     seed: int = 0,
     prior_std: float | None = None,
     pair_effects=None,
+    bounds=None,
 ) -> list[Placement]:
     """The best distinct placements of ``n_anchors`` anchors among the candidates (module doc).
 
@@ -327,6 +328,8 @@ def search_placements(
         What the site adds to each (tag point, candidate) pair, arrays (n_tags, n_candidates):
         path bias [m], added σ [m] (in quadrature with σ(d)), usable (bool; False: no range).
         Default: none (every pair a clear line of sight in range).
+    bounds : (2, 3) array [m], optional
+        The bounded solver's box: see :func:`screen_placements`.
 
     Returns
     -------
@@ -346,7 +349,7 @@ def search_placements(
                                 enumeration_limit, min_spacing, fixed, max_per_face)
     first = thresholds[0] if thresholds else None
     setup = make_setup(tag_positions, device, n_repeats, bias_mode, [first] if objective == "coverage" else None,
-                       prior_std)
+                       prior_std, bounds=bounds)
     effects = None if pair_effects is None else check_effects(pair_effects, len(setup.tag_positions), len(cands))
     pairs = pair_terms(cands, setup.tag_positions, device, int(n_repeats), bias_mode, effects)
     problem = _Problem(cands, labels, setup, pairs, constraints, objective, first)
