@@ -204,6 +204,8 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
     failed = np.zeros(TILE, np.bool_)
     subset = np.empty(n_k, np.int64)
     prior_det = delta * delta * delta
+    selected = np.empty(TILE, np.int64)
+    scratch = np.empty((16 + n_th, TILE))
     for t0 in range(0, n_t, TILE):
         nt = min(TILE, n_t - t0)
         for i in range(n_p):
@@ -283,14 +285,15 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
                             for t in range(nt):
                                 tf[j, t] += w * _chi3_cdf(level * inv_s[t], table)
             if has_bias:
+                n_sel = 0
                 for t in range(nt):
                     # Path biases reach only the tags behind walls: the others keep the zero-mean rule.
                     if device_bias or acc[6, t] != 0.0 or acc[7, t] != 0.0 or acc[8, t] != 0.0:
-                        if not device_bias:
-                            tm[t] = 0.0
-                            tf[:, t] = 0.0
-                        _biased_tag(cov[:, t], acc[6, t], acc[7, t], acc[8, t], dirs, dirs_w, radii, radii_w,
-                                    thresholds, table, tm, tf, t)
+                        selected[n_sel] = t
+                        n_sel += 1
+                if n_sel > 0:
+                    _biased_tags(cov, acc, selected[:n_sel], dirs, dirs_w, radii, radii_w, thresholds, table,
+                                 scratch, tm, tf)
             total = 0.0
             for t in range(nt):
                 value = tm[t]
@@ -347,40 +350,65 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
 
 
 @njit(cache=True)
-def _biased_tag(c, g0, g1, g2, dirs, dirs_w, radii, radii_w, thresholds, table, tm, tf, t):
-    """E‖e‖ and P(‖e‖ ≤ ε) of e = b + L z along the rays of the full sphere rule."""
-    c00, c11, c22, c01, c02, c12 = c[0], c[1], c[2], c[3], c[4], c[5]
-    b0 = c00 * g0 + c01 * g1 + c02 * g2
-    b1 = c01 * g0 + c11 * g1 + c12 * g2
-    b2 = c02 * g0 + c12 * g1 + c22 * g2
-    # Cholesky factor L of C (C = L Lᵀ); the floors guard rounding in a near-singular C.
-    l00 = math.sqrt(c00)
-    l10 = c01 / l00
-    l20 = c02 / l00
-    l11 = math.sqrt(max(c11 - l10 * l10, 1e-300))
-    l21 = (c12 - l20 * l10) / l11
-    l22 = math.sqrt(max(c22 - l20 * l20 - l21 * l21, 1e-300))
-    bb = b0 * b0 + b1 * b1 + b2 * b2
+def _biased_tags(cov, acc, selected, dirs, dirs_w, radii, radii_w, thresholds, table, scratch, tm, tf):
+    """E‖e‖ and P(‖e‖ ≤ ε) of e = b + L z along the rays of the full sphere rule, for the tags
+    ``selected`` of a tile (their results replace tm, tf).
+
+    b = C g and L (C = L Lᵀ) per tag first; then direction by direction, the tags innermost so
+    that the loops vectorise (each tag's sums still run over directions and radii in order).
+    """
+    n = selected.size
+    n_th = thresholds.size
+    b0, b1, b2, bb = scratch[0], scratch[1], scratch[2], scratch[3]
+    l00, l10, l20, l11, l21, l22 = scratch[4], scratch[5], scratch[6], scratch[7], scratch[8], scratch[9]
+    aa, be, mean = scratch[10], scratch[11], scratch[12]
+    for s in range(n):
+        t = selected[s]
+        c00, c11, c22, c01, c02, c12 = cov[0, t], cov[1, t], cov[2, t], cov[3, t], cov[4, t], cov[5, t]
+        g0, g1, g2 = acc[6, t], acc[7, t], acc[8, t]
+        b0[s] = c00 * g0 + c01 * g1 + c02 * g2
+        b1[s] = c01 * g0 + c11 * g1 + c12 * g2
+        b2[s] = c02 * g0 + c12 * g1 + c22 * g2
+        # Cholesky factor L of C; the floors guard rounding in a near-singular C.
+        l00[s] = math.sqrt(c00)
+        l10[s] = c01 / l00[s]
+        l20[s] = c02 / l00[s]
+        l11[s] = math.sqrt(max(c11 - l10[s] * l10[s], 1e-300))
+        l21[s] = (c12 - l20[s] * l10[s]) / l11[s]
+        l22[s] = math.sqrt(max(c22 - l20[s] * l20[s] - l21[s] * l21[s], 1e-300))
+        bb[s] = b0[s] * b0[s] + b1[s] * b1[s] + b2[s] * b2[s]
+        mean[s] = 0.0
+        for j in range(n_th):
+            scratch[16 + j, s] = 0.0
     for m in range(dirs.shape[0]):
         x, y, z = dirs[m, 0], dirs[m, 1], dirs[m, 2]
-        w0 = l00 * x
-        w1 = l10 * x + l11 * y
-        w2 = l20 * x + l21 * y + l22 * z
-        aa = w0 * w0 + w1 * w1 + w2 * w2
-        be = b0 * w0 + b1 * w1 + b2 * w2
         wm = dirs_w[m]
+        for s in range(n):
+            w0 = l00[s] * x
+            w1 = l10[s] * x + l11[s] * y
+            w2 = l20[s] * x + l21[s] * y + l22[s] * z
+            aa[s] = w0 * w0 + w1 * w1 + w2 * w2
+            be[s] = b0[s] * w0 + b1[s] * w1 + b2[s] * w2
         for i in range(radii.size):
             r = radii[i]
-            tm[t] += wm * radii_w[i] * math.sqrt(max(aa * r * r + 2.0 * be * r + bb, 0.0))
-        for j in range(thresholds.size):
-            # ‖b + r w‖² ≤ ε² ⇔ aa r² + 2 be r + bb − ε² ≤ 0: r between the two roots.
-            disc = be * be - aa * (bb - thresholds[j] * thresholds[j])
-            if disc > 0.0:
-                root = math.sqrt(disc)
-                r_hi = (-be + root) / aa
-                if r_hi > 0.0:
-                    r_lo = max((-be - root) / aa, 0.0)
-                    tf[j, t] += wm * (_chi3_cdf(r_hi, table) - _chi3_cdf(r_lo, table))
+            for s in range(n):
+                mean[s] += wm * radii_w[i] * math.sqrt(max(aa[s] * r * r + 2.0 * be[s] * r + bb[s], 0.0))
+        for j in range(n_th):
+            level2 = thresholds[j] * thresholds[j]
+            for s in range(n):
+                # ‖b + r w‖² ≤ ε² ⇔ aa r² + 2 be r + bb − ε² ≤ 0: r between the two roots.
+                disc = be[s] * be[s] - aa[s] * (bb[s] - level2)
+                if disc > 0.0:
+                    root = math.sqrt(disc)
+                    r_hi = (-be[s] + root) / aa[s]
+                    if r_hi > 0.0:
+                        r_lo = max((-be[s] - root) / aa[s], 0.0)
+                        scratch[16 + j, s] += wm * (_chi3_cdf(r_hi, table) - _chi3_cdf(r_lo, table))
+    for s in range(n):
+        t = selected[s]
+        tm[t] = mean[s]
+        for j in range(n_th):
+            tf[j, t] = scratch[16 + j, s]
 
 
 @njit(parallel=True, cache=True)
