@@ -24,6 +24,9 @@ CDF_END = 9.0
 BLOCK = 64
 TILE = 48
 
+#: Usable ranges a 3-D solve needs: a tag with fewer in a placement is a failed localization.
+MIN_USABLE = 4
+
 #: E[r] for r ~ χ₃ [-]: the mean norm of a standard 3-D normal, √(8/π).
 MEAN_CHI3 = math.sqrt(8.0 / math.pi)
 _SQRT_2_OVER_PI = math.sqrt(2.0 / math.pi)
@@ -124,10 +127,49 @@ def _plane(points, index_row):
     return max(rayleigh, 0.0), nx, ny, nz, cx, cy, cz
 
 
+@njit(cache=True, inline="always")
+def _may_be_flat(points, index_row, tolerance):
+    """False when the anchors' smallest principal variance λ₁ surely exceeds tolerance² (cheap).
+
+    With λ₁ ≤ λ₂ ≤ λ₃ of the scatter S (eigenvalues n times the variances), λ₂λ₃ ≤ (tr S/2)², so
+    det S > n tolerance² (tr S/2)² ⇒ λ₁ > n tolerance²: not coplanar, no eigen-solve needed.
+    """
+    n = index_row.size
+    cx = cy = cz = 0.0
+    for k in range(n):
+        a = index_row[k]
+        cx += points[a, 0]
+        cy += points[a, 1]
+        cz += points[a, 2]
+    cx /= n
+    cy /= n
+    cz /= n
+    s00 = s11 = s22 = s01 = s02 = s12 = 0.0
+    for k in range(n):
+        a = index_row[k]
+        dx, dy, dz = points[a, 0] - cx, points[a, 1] - cy, points[a, 2] - cz
+        s00 += dx * dx
+        s11 += dy * dy
+        s22 += dz * dz
+        s01 += dx * dy
+        s02 += dx * dz
+        s12 += dy * dz
+    det = s00 * (s11 * s22 - s12 * s12) - s01 * (s01 * s22 - s12 * s02) + s02 * (s01 * s12 - s11 * s02)
+    half_trace = 0.5 * (s00 + s11 + s22)
+    # 1e-9 of the bound's scale absorbs the rounding of det for exactly flat sets.
+    return det <= n * tolerance * tolerance * half_trace * half_trace + 1e-9 * half_trace**3
+
+
 @njit(cache=True)
 def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta, ill_trace, tolerance,
                   half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w, radii, radii_w, thresholds,
-                  has_bias, table, mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean, per_tag):
+                  has_bias, table, mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean, per_tag,
+                  usable, has_mask, n_fail, device_bias, bounds, has_bounds):
+    # has_mask: pairs may be lost (usable[a, t] = 0); a tag with fewer than MIN_USABLE usable
+    # anchors fails (no error, no F, the prior's log-det), and a tag that keeps only some of the
+    # anchors is checked for the mirror ambiguity of its own anchors' plane. Without a mask
+    # these branches are skipped and the arithmetic is the unmasked screen's. has_bias: some pair
+    # has a bias (the g terms are needed); device_bias: every pair has (the device's affine bias).
     n_k = index_sets.shape[1]
     n_t = tags.shape[0]
     n_th = thresholds.size
@@ -149,6 +191,7 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
         for k in range(n_k):
             on += on_counts[index_sets[p, k]]
         n_on[p] = on
+        n_fail[p] = 0
         for j in range(n_th):
             frac[p, j] = 0.0
     acc = np.empty((PAIR_FIELDS, TILE))
@@ -157,16 +200,26 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
     tm = np.empty(TILE)
     inv_s = np.empty(TILE)
     tf = np.empty((n_th, TILE))
+    count = np.empty(TILE)
+    failed = np.zeros(TILE, np.bool_)
+    subset = np.empty(n_k, np.int64)
+    prior_det = delta * delta * delta
+    selected = np.empty(TILE, np.int64)
+    scratch = np.empty((16 + n_th, TILE))
     for t0 in range(0, n_t, TILE):
         nt = min(TILE, n_t - t0)
         for i in range(n_p):
             p = start + i
             acc[:n_fields, :nt] = 0.0
+            count[:nt] = 0.0
             for k in range(n_k):
                 a = index_sets[p, k]
                 for f in range(n_fields):
                     for t in range(nt):
                         acc[f, t] += terms[a, f, t0 + t]
+                if has_mask:
+                    for t in range(nt):
+                        count[t] += usable[a, t0 + t]
             for t in range(nt):
                 a00 = acc[0, t] + delta
                 a11 = acc[1, t] + delta
@@ -189,6 +242,11 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
                 cov[3, t] = m01 * inv
                 cov[4, t] = m02 * inv
                 cov[5, t] = m12 * inv
+            if has_mask:
+                for t in range(nt):
+                    failed[t] = count[t] < MIN_USABLE - 0.5
+                    if failed[t]:
+                        det[t] = prior_det  # the tag knows only the prior
             # Σ log det as the log of running products: a few logs per tile, not one per tag point.
             product = 1.0
             ill = 0
@@ -197,13 +255,13 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
                 if product > 1e150 or product < 1e-150:
                     logdet[p] += math.log(product)
                     product = 1.0
-                if cov[0, t] + cov[1, t] + cov[2, t] > ill_trace:
+                if cov[0, t] + cov[1, t] + cov[2, t] > ill_trace and not failed[t]:
                     ill += 1
             logdet[p] += math.log(product)
             n_ill[p] += ill
             tm[:nt] = 0.0
             tf[:, :nt] = 0.0
-            if not has_bias:
+            if not device_bias:
                 # Zero mean: the statistics depend on ωᵀCω only, an even function of ω.
                 for m in range(half_dirs.shape[0]):
                     x, y, z = half_dirs[m, 0], half_dirs[m, 1], half_dirs[m, 2]
@@ -226,18 +284,52 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
                             level = thresholds[j]
                             for t in range(nt):
                                 tf[j, t] += w * _chi3_cdf(level * inv_s[t], table)
-            else:
+            if has_bias:
+                n_sel = 0
                 for t in range(nt):
-                    _biased_tag(cov[:, t], acc[6, t], acc[7, t], acc[8, t], dirs, dirs_w, radii, radii_w,
-                                thresholds, table, tm, tf, t)
+                    # Path biases reach only the tags behind walls: the others keep the zero-mean rule.
+                    if device_bias or acc[6, t] != 0.0 or acc[7, t] != 0.0 or acc[8, t] != 0.0:
+                        selected[n_sel] = t
+                        n_sel += 1
+                if n_sel > 0:
+                    _biased_tags(cov, acc, selected[:n_sel], dirs, dirs_w, radii, radii_w, thresholds, table,
+                                 scratch, tm, tf)
             total = 0.0
             for t in range(nt):
                 value = tm[t]
-                if coplanar[p]:
+                if failed[t]:
+                    n_fail[p] += 1
+                    if per_tag:
+                        tag_mean[p, t0 + t] = math.inf
+                    continue
+                flat = coplanar[p]
+                nx, ny, nz = normal[i, 0], normal[i, 1], normal[i, 2]
+                ox, oy, oz = origin[i, 0], origin[i, 1], origin[i, 2]
+                if has_mask and count[t] < n_k - 0.5:
+                    # Only some anchors reach this tag: the mirror is through their own plane.
+                    c = 0
+                    for k in range(n_k):
+                        if usable[index_sets[p, k], t0 + t] > 0.5:
+                            subset[c] = index_sets[p, k]
+                            c += 1
+                    flat = False
+                    if _may_be_flat(points, subset[:c], tolerance):
+                        smallest, nx, ny, nz, ox, oy, oz = _plane(points, subset[:c])
+                        flat = math.sqrt(smallest / c) <= tolerance
+                mirror = 0.0
+                if flat:
                     g = t0 + t
-                    mirror = 2.0 * abs(normal[i, 0] * (tags[g, 0] - origin[i, 0])
-                                       + normal[i, 1] * (tags[g, 1] - origin[i, 1])
-                                       + normal[i, 2] * (tags[g, 2] - origin[i, 2]))
+                    height = nx * (tags[g, 0] - ox) + ny * (tags[g, 1] - oy) + nz * (tags[g, 2] - oz)
+                    mirror = 2.0 * abs(height)
+                    if has_bounds:
+                        # A bounded solver cannot return a mirror image that lies outside its box
+                        # by more than the tag's own error (nearer, a clamped solution can).
+                        image = (tags[g, 0] - 2.0 * height * nx, tags[g, 1] - 2.0 * height * ny,
+                                 tags[g, 2] - 2.0 * height * nz)
+                        for axis in range(3):
+                            if image[axis] < bounds[0, axis] - value or image[axis] > bounds[1, axis] + value:
+                                flat = False
+                if flat:
                     value = 0.5 * value + 0.5 * max(value, mirror)
                     for j in range(n_th):
                         if mirror > thresholds[j]:
@@ -250,53 +342,79 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
             mean[p] += total
     for i in range(n_p):
         p = start + i
-        mean[p] /= n_t
+        localized = n_t - n_fail[p]
+        mean[p] = mean[p] / localized if localized > 0 else math.nan
         logdet[p] /= n_t
         for j in range(n_th):
             frac[p, j] /= n_t
 
 
 @njit(cache=True)
-def _biased_tag(c, g0, g1, g2, dirs, dirs_w, radii, radii_w, thresholds, table, tm, tf, t):
-    """E‖e‖ and P(‖e‖ ≤ ε) of e = b + L z along the rays of the full sphere rule."""
-    c00, c11, c22, c01, c02, c12 = c[0], c[1], c[2], c[3], c[4], c[5]
-    b0 = c00 * g0 + c01 * g1 + c02 * g2
-    b1 = c01 * g0 + c11 * g1 + c12 * g2
-    b2 = c02 * g0 + c12 * g1 + c22 * g2
-    # Cholesky factor L of C (C = L Lᵀ); the floors guard rounding in a near-singular C.
-    l00 = math.sqrt(c00)
-    l10 = c01 / l00
-    l20 = c02 / l00
-    l11 = math.sqrt(max(c11 - l10 * l10, 1e-300))
-    l21 = (c12 - l20 * l10) / l11
-    l22 = math.sqrt(max(c22 - l20 * l20 - l21 * l21, 1e-300))
-    bb = b0 * b0 + b1 * b1 + b2 * b2
+def _biased_tags(cov, acc, selected, dirs, dirs_w, radii, radii_w, thresholds, table, scratch, tm, tf):
+    """E‖e‖ and P(‖e‖ ≤ ε) of e = b + L z along the rays of the full sphere rule, for the tags
+    ``selected`` of a tile (their results replace tm, tf).
+
+    b = C g and L (C = L Lᵀ) per tag first; then direction by direction, the tags innermost so
+    that the loops vectorise (each tag's sums still run over directions and radii in order).
+    """
+    n = selected.size
+    n_th = thresholds.size
+    b0, b1, b2, bb = scratch[0], scratch[1], scratch[2], scratch[3]
+    l00, l10, l20, l11, l21, l22 = scratch[4], scratch[5], scratch[6], scratch[7], scratch[8], scratch[9]
+    aa, be, mean = scratch[10], scratch[11], scratch[12]
+    for s in range(n):
+        t = selected[s]
+        c00, c11, c22, c01, c02, c12 = cov[0, t], cov[1, t], cov[2, t], cov[3, t], cov[4, t], cov[5, t]
+        g0, g1, g2 = acc[6, t], acc[7, t], acc[8, t]
+        b0[s] = c00 * g0 + c01 * g1 + c02 * g2
+        b1[s] = c01 * g0 + c11 * g1 + c12 * g2
+        b2[s] = c02 * g0 + c12 * g1 + c22 * g2
+        # Cholesky factor L of C; the floors guard rounding in a near-singular C.
+        l00[s] = math.sqrt(c00)
+        l10[s] = c01 / l00[s]
+        l20[s] = c02 / l00[s]
+        l11[s] = math.sqrt(max(c11 - l10[s] * l10[s], 1e-300))
+        l21[s] = (c12 - l20[s] * l10[s]) / l11[s]
+        l22[s] = math.sqrt(max(c22 - l20[s] * l20[s] - l21[s] * l21[s], 1e-300))
+        bb[s] = b0[s] * b0[s] + b1[s] * b1[s] + b2[s] * b2[s]
+        mean[s] = 0.0
+        for j in range(n_th):
+            scratch[16 + j, s] = 0.0
     for m in range(dirs.shape[0]):
         x, y, z = dirs[m, 0], dirs[m, 1], dirs[m, 2]
-        w0 = l00 * x
-        w1 = l10 * x + l11 * y
-        w2 = l20 * x + l21 * y + l22 * z
-        aa = w0 * w0 + w1 * w1 + w2 * w2
-        be = b0 * w0 + b1 * w1 + b2 * w2
         wm = dirs_w[m]
+        for s in range(n):
+            w0 = l00[s] * x
+            w1 = l10[s] * x + l11[s] * y
+            w2 = l20[s] * x + l21[s] * y + l22[s] * z
+            aa[s] = w0 * w0 + w1 * w1 + w2 * w2
+            be[s] = b0[s] * w0 + b1[s] * w1 + b2[s] * w2
         for i in range(radii.size):
             r = radii[i]
-            tm[t] += wm * radii_w[i] * math.sqrt(max(aa * r * r + 2.0 * be * r + bb, 0.0))
-        for j in range(thresholds.size):
-            # ‖b + r w‖² ≤ ε² ⇔ aa r² + 2 be r + bb − ε² ≤ 0: r between the two roots.
-            disc = be * be - aa * (bb - thresholds[j] * thresholds[j])
-            if disc > 0.0:
-                root = math.sqrt(disc)
-                r_hi = (-be + root) / aa
-                if r_hi > 0.0:
-                    r_lo = max((-be - root) / aa, 0.0)
-                    tf[j, t] += wm * (_chi3_cdf(r_hi, table) - _chi3_cdf(r_lo, table))
+            for s in range(n):
+                mean[s] += wm * radii_w[i] * math.sqrt(max(aa[s] * r * r + 2.0 * be[s] * r + bb[s], 0.0))
+        for j in range(n_th):
+            level2 = thresholds[j] * thresholds[j]
+            for s in range(n):
+                # ‖b + r w‖² ≤ ε² ⇔ aa r² + 2 be r + bb − ε² ≤ 0: r between the two roots.
+                disc = be[s] * be[s] - aa[s] * (bb[s] - level2)
+                if disc > 0.0:
+                    root = math.sqrt(disc)
+                    r_hi = (-be[s] + root) / aa[s]
+                    if r_hi > 0.0:
+                        r_lo = max((-be[s] - root) / aa[s], 0.0)
+                        scratch[16 + j, s] += wm * (_chi3_cdf(r_hi, table) - _chi3_cdf(r_lo, table))
+    for s in range(n):
+        t = selected[s]
+        tm[t] = mean[s]
+        for j in range(n_th):
+            tf[j, t] = scratch[16 + j, s]
 
 
 @njit(parallel=True, cache=True)
 def screen_kernel(terms, points, on_counts, index_sets, tags, delta, ill_trace, tolerance,
                   half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w, radii, radii_w, thresholds,
-                  has_bias, table, per_tag, block):
+                  has_bias, table, per_tag, block, usable, has_mask, device_bias, bounds, has_bounds):
     """Screen statistics of each index set (see :func:`anchorplan.placement._screen.screen_indexed`)."""
     n_p = index_sets.shape[0]
     n_t = tags.shape[0]
@@ -307,11 +425,13 @@ def screen_kernel(terms, points, on_counts, index_sets, tags, delta, ill_trace, 
     n_on = np.empty(n_p, np.int64)
     coplanar = np.empty(n_p, np.bool_)
     planarity = np.empty(n_p)
+    n_fail = np.empty(n_p, np.int64)
     tag_mean = np.empty((n_p if per_tag else 0, n_t))
     n_blocks = (n_p + block - 1) // block
     for blk in prange(n_blocks):
         _screen_block(terms, points, on_counts, index_sets, blk * block, min(n_p, (blk + 1) * block), tags,
                       delta, ill_trace, tolerance, half_dirs, half_w, frac_dirs, frac_w, dirs, dirs_w,
                       radii, radii_w, thresholds, has_bias, table, mean, frac, logdet, n_ill, n_on,
-                      coplanar, planarity, tag_mean, per_tag)
-    return mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean
+                      coplanar, planarity, tag_mean, per_tag, usable, has_mask, n_fail, device_bias, bounds,
+                      has_bounds)
+    return mean, frac, logdet, n_ill, n_on, coplanar, planarity, tag_mean, n_fail
