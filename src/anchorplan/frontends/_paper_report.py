@@ -209,7 +209,7 @@ def _weak_geometry_section(run: _PaperRun) -> list[str]:
             true = part[["x", "y", "z"]].to_numpy()
             estimated = part[["x_estimated", "y_estimated", "z_estimated"]].to_numpy()
             components = np.nanmean(np.abs(estimated - true), axis=0)
-            outside = ~scenario.domain.contains(np.where(np.isfinite(estimated), estimated, np.inf))
+            outside = ~scenario.environment.contains(np.where(np.isfinite(estimated), estimated, np.inf))
             planar = row["anchor_planarity"] < COPLANAR_TOLERANCE
             body.append([arrangement, str(n), paper, f"{row['anchor_planarity']:.3f}", ", ".join(f"{c:.3f}" for c in components),
                          f"{100 * outside.mean():.1f}", f"{100 * _mirrored_share(anchors, true, estimated):.1f}" if planar else "—"])

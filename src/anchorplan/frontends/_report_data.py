@@ -169,7 +169,7 @@ def report_data(folder: ResultsFolder) -> dict[str, Any]:
             "coverage": target.coverage, "confidence": target.confidence, "objective": scenario.energy.objective,
             "error_thresholds": list(target.error_thresholds), "thresholds": thresholds,
             "coverage_factor": analysis.COVERAGE_FACTOR, "varying": varying,
-            "domain": [scenario.domain.minimum.tolist(), scenario.domain.maximum.tolist()],
+            "domain": scenario.environment.bounds.tolist(),
         },
         "recommendations": summary["recommendations"],
         "warnings": list(summary.get("warnings", ())),

@@ -139,7 +139,7 @@ def plot_layouts(result: DesignResult, arrangement: str, layouts: dict[int, np.n
     if layouts is None:
         layouts = {n: a for (name, n), a in result.layouts.items() if name == arrangement}
     counts = sorted(layouts)
-    low, high = result.scenario.domain.minimum, result.scenario.domain.maximum
+    low, high = result.scenario.environment.bounds
     height = high[2] - low[2]
     length_x, length_y = high[0] - low[0], high[1] - low[1]
     perimeter = 2 * (length_x + length_y)

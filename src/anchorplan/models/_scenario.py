@@ -268,6 +268,14 @@ class Scenario(_Frozen):
     energy: Energy = Field(default_factory=Energy, description="Energy and time parameters.")
     seed: Integer | None = Field(default=None, ge=0, description="Random seed; none: fresh entropy, recorded in the results.")
 
+    @property
+    def environment(self):
+        """Where the tags and anchors are (:mod:`anchorplan.environment`): the box of ``domain``
+        as a :class:`~anchorplan.environment.BoxEnvironment`."""
+        from anchorplan.environment import BoxEnvironment
+
+        return BoxEnvironment(self.domain.minimum, self.domain.maximum)
+
     @field_validator("devices", mode="before")
     @classmethod
     def _resolve_devices(cls, devices: Any, info: ValidationInfo) -> Any:
@@ -291,20 +299,20 @@ class Scenario(_Frozen):
     def _inside_domain(self) -> "Scenario":
         from anchorplan._errors import InputError
 
-        region = self.tag_region
+        region, environment = self.tag_region, self.environment
         for label, corner in (("minimum", region.minimum), ("maximum", region.maximum)):
-            if corner is not None and not self.domain.contains(np.asarray(corner))[0]:
+            if corner is not None and not environment.contains(np.asarray(corner)[None])[0]:
                 raise InputError(f"tag_region.{label}", list(corner), "outside the domain")
         if region.minimum is not None and region.maximum is not None:
             if np.any(np.asarray(region.maximum) < np.asarray(region.minimum)):
                 raise InputError("tag_region.maximum", list(region.maximum), "below tag_region.minimum on some axis")
         if region.points is not None:
-            bad = ~self.domain.contains(np.asarray(region.points))
+            bad = ~environment.contains(np.asarray(region.points))
             if bad.any():
                 i = int(np.argmax(bad))
                 raise InputError(f"tag_region.points[{i}]", list(region.points[i]), "outside the domain")
         if self.anchor_places.points:
-            bad = ~self.domain.contains(np.asarray(self.anchor_places.points))
+            bad = ~environment.contains(np.asarray(self.anchor_places.points))
             if bad.any():
                 i = int(np.argmax(bad))
                 raise InputError(f"anchor_places.points[{i}]", list(self.anchor_places.points[i]), "outside the domain")

@@ -13,7 +13,7 @@ from anchorplan.geometry import counts_from_spacing, tag_grid
 from anchorplan.models._loading import first_error
 from anchorplan.models._scenario import Arrangement, Scenario
 from anchorplan.pipeline._limits import check_run_size
-from anchorplan.pipeline._strategies import ARRANGEMENT_STRATEGIES, Candidates, build_candidates
+from anchorplan.pipeline._strategies import ARRANGEMENT_STRATEGIES, Candidates, scenario_candidates, strategy_domain
 
 
 def tag_positions(scenario: Scenario) -> np.ndarray:
@@ -26,8 +26,9 @@ def tag_positions(scenario: Scenario) -> np.ndarray:
     region = scenario.tag_region
     if region.points is not None:
         return np.asarray(region.points, float)
-    low = np.asarray(region.minimum, float) if region.minimum is not None else scenario.domain.minimum
-    high = np.asarray(region.maximum, float) if region.maximum is not None else scenario.domain.maximum
+    bounds = scenario.environment.bounds
+    low = np.asarray(region.minimum, float) if region.minimum is not None else bounds[0]
+    high = np.asarray(region.maximum, float) if region.maximum is not None else bounds[1]
     if region.counts is not None:
         counts = region.counts
     elif region.spacing is not None:
@@ -52,7 +53,8 @@ def anchor_layouts(
     check_run_size(scenario)
     registry = dict(ARRANGEMENT_STRATEGIES if strategies is None else strategies)
     builtin = set(map(id, ARRANGEMENT_STRATEGIES.values()))
-    candidates: Candidates = build_candidates(scenario.anchor_places, scenario.domain)
+    candidates: Candidates = scenario_candidates(scenario)
+    environment, space = scenario.environment, strategy_domain(scenario)
     layouts: dict[tuple[str, int], np.ndarray] = {}
     for index, arrangement in enumerate(scenario.arrangements):
         field = f"arrangements[{index}]"
@@ -62,7 +64,7 @@ def anchor_layouts(
         options = strategy_options(strategy, arrangement, field)
         for n in scenario.anchors.values:
             try:
-                positions = np.asarray(strategy(n, candidates, scenario.domain, **options), float)
+                positions = np.asarray(strategy(n, candidates, space, **options), float)
             except InputError as exc:
                 raise InputError(f"{field}.{exc.field}", exc.value, f"{exc.reason} (N = {n})") from None
             except TypeError as exc:
@@ -75,7 +77,7 @@ def anchor_layouts(
                                  f"plug-in strategy failed for N = {n}: {type(exc).__name__}: {exc}") from None
             if positions.shape != (n, 3):
                 raise InputError(field, arrangement.name, f"strategy returned shape {positions.shape} for N = {n}, expected ({n}, 3)")
-            outside = ~scenario.domain.contains(positions, tolerance=1e-6)
+            outside = ~environment.contains(positions, tolerance=1e-6)
             if outside.any():
                 raise InputError(field, arrangement.name, f"anchor {positions[np.argmax(outside)].tolist()} (N = {n}) is outside the domain")
             if len(np.unique(np.round(positions, 9), axis=0)) < n:

@@ -87,8 +87,9 @@ def _tag_point_count(scenario: Scenario) -> tuple[float, str]:
     if region.counts is not None:
         return math.prod(float(c) if c < 1e300 else math.inf for c in region.counts), "tag_region.counts"
     if region.spacing is not None:
-        low = region.minimum if region.minimum is not None else scenario.domain.minimum
-        high = region.maximum if region.maximum is not None else scenario.domain.maximum
+        bounds = scenario.environment.bounds
+        low = region.minimum if region.minimum is not None else bounds[0]
+        high = region.maximum if region.maximum is not None else bounds[1]
         with_inf = spacing_counts(low, high, region.spacing, region.layout)
         return float(math.prod(float(c) for c in with_inf)), "tag_region.spacing"
     return 75.0, "tag_region"  # the default 5 × 5 × 3 grid
@@ -126,7 +127,7 @@ def planned_run(scenario: Scenario, chunk_size: int | None = None) -> RunSize:
     tags, _ = _tag_point_count(scenario)
     candidates = float(len(scenario.anchor_places.points))
     for area in scenario.anchor_places.areas:
-        u, v = plane_grid_counts(area.plane, scenario.domain.minimum, scenario.domain.maximum,
+        u, v = plane_grid_counts(area.plane, *scenario.environment.bounds,
                                  dict(area.extent), area.counts, area.spacing)
         candidates += u * v
     counts = float(len(scenario.anchors.values))
@@ -160,7 +161,7 @@ def check_run_size(scenario: Scenario, chunk_size: int | None = None) -> RunSize
         raise InputError(field, None, f"{tags:.0f} tag point{'s' if tags != 1 else ''}: F(ε_th) and its confidence "
                          f"limits from fewer than {MIN_TAG_POINTS} points say nothing; use at least {MIN_TAG_POINTS}")
     for index, area in enumerate(scenario.anchor_places.areas):
-        u, v = plane_grid_counts(area.plane, scenario.domain.minimum, scenario.domain.maximum,
+        u, v = plane_grid_counts(area.plane, *scenario.environment.bounds,
                                  dict(area.extent), area.counts, area.spacing)
         if u * v > MAX_CANDIDATES:
             which = "counts" if area.counts is not None else "spacing"

@@ -20,7 +20,7 @@ from anchorplan.pipeline._combinations import Combination, RangingGroup, enumera
 from anchorplan.pipeline._evaluate import Evaluator
 from anchorplan.pipeline._layouts import anchor_layouts, strategy_options, tag_positions
 from anchorplan.pipeline._optimized import SearchContext
-from anchorplan.pipeline._strategies import build_candidates
+from anchorplan.pipeline._strategies import scenario_candidates, strategy_domain
 from anchorplan.ranging import combination_key
 from anchorplan.pipeline._tasks import GroupTask, SolveStep, planned_solves
 
@@ -93,7 +93,7 @@ class DesignPlan:
 def evaluators_for(scenario: Scenario, fusions, solvers, solver_steps, fusion_steps) -> tuple[Evaluator, ...]:
     """The (fusion, solver) pairs of a task, fusion outer, solver inner (the table's order)."""
     sim = scenario.simulation
-    bounds = scenario.domain.bounds if sim.bounded else None
+    bounds = scenario.environment.bounds if sim.bounded else None
     return tuple(
         Evaluator(fusion, solver, fusion_steps[fusion],
                   SolveStep(solver_steps[solver], solver, sim.start, bounds, dict(sim.solver_options.get(solver, {}))))
@@ -124,7 +124,7 @@ def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size:
     groups, combinations = enumerate_combinations(scenario)
     evaluators = evaluators_for(scenario, sim.fusion, sim.solvers, steps.solvers, steps.fusions)
     searched = searched_arrangements(scenario, steps.strategies)
-    candidates = build_candidates(scenario.anchor_places, scenario.domain) if searched else None
+    candidates = scenario_candidates(scenario) if searched else None
     tasks: list[GroupTask] = []
     searches: list[SearchedGroup] = []
 
@@ -147,7 +147,7 @@ def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size:
                                 tuple(scenario.target.error_thresholds), int(combination_key(seed, group.index)))
         field_name = f"arrangements[{index}]"
         try:
-            finalists = tuple(strategy(group.n_anchors, candidates, scenario.domain, context=context, **options))
+            finalists = tuple(strategy(group.n_anchors, candidates, strategy_domain(scenario), context=context, **options))
         except InputError as exc:
             raise InputError(f"{field_name}.{exc.field}", exc.value, f"{exc.reason} (N = {group.n_anchors})") from None
         if not finalists:

@@ -21,7 +21,7 @@ from pydantic import Field
 
 from anchorplan._errors import InputError
 from anchorplan.geometry import plane_grid
-from anchorplan.models._scenario import AnchorPlaces, Domain
+from anchorplan.models._scenario import AnchorPlaces, Domain, Scenario
 from anchorplan.models._types import Integer, Options, Point
 
 
@@ -60,6 +60,19 @@ def build_candidates(places: AnchorPlaces, domain: Domain) -> Candidates:
     _, first = np.unique(np.round(positions, 9), axis=0, return_index=True)
     keep = np.sort(first)
     return Candidates(positions[keep], planes[keep])
+
+
+def scenario_candidates(scenario: Scenario) -> Candidates:
+    """The candidate places of a scenario: the grids on the box faces of ``anchor_places`` and
+    its explicit points (:func:`build_candidates`)."""
+    return build_candidates(scenario.anchor_places, scenario.domain)
+
+
+def strategy_domain(scenario: Scenario) -> Any:
+    """The third argument of a strategy: the :class:`Domain` of a box scenario (as before the
+    environment seam, so plug-ins written for boxes keep working), the environment of a site
+    (it has ``bounds`` and ``contains`` too)."""
+    return scenario.domain if scenario.domain is not None else scenario.environment
 
 
 def farthest_point_order(positions: np.ndarray, count: int, tolerance: float = 1e-6) -> np.ndarray:

@@ -12,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import numpy as np
 from pydantic import (
     BaseModel,
     BeforeValidator,
@@ -85,6 +86,13 @@ class Box(_Frozen):
         if any(high < low for low, high in zip(self.minimum, self.maximum)):
             raise ValueError(f"maximum {list(self.maximum)} is below minimum {list(self.minimum)} on some axis")
         return self
+
+    @property
+    def environment(self):
+        """The box as an environment (:class:`~anchorplan.environment.BoxEnvironment`)."""
+        from anchorplan.environment import BoxEnvironment
+
+        return BoxEnvironment(np.asarray(self.minimum, float), np.asarray(self.maximum, float))
 
 
 class SimulationSettings(_Frozen):

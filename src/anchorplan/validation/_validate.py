@@ -165,7 +165,7 @@ def solver_setup(experiment: Experiment) -> SolverSetup:
         solver=experiment.solver,
         start=experiment.start,
         options=dict(experiment.solver_options),
-        bounds=None if experiment.domain is None else np.array([experiment.domain.minimum, experiment.domain.maximum], float),
+        bounds=None if experiment.domain is None else experiment.domain.environment.bounds,
         tag_height=experiment.tag_height,
     )
 
