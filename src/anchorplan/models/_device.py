@@ -6,9 +6,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_serializer, model_validator
 
-from anchorplan.models._types import Name, NonNegativeMetres, Real
+from anchorplan.models._types import Name, NonNegative, NonNegativeMetres, PositiveMetres, Real
+
+#: Optional fields left out of a dump while unset, so that files written before they existed
+#: (and results of runs that do not use them) stay byte-identical.
+OMITTED_WHEN_UNSET = ("max_range", "link_margin")
 
 
 class DeviceModel(BaseModel):
@@ -42,6 +46,15 @@ class DeviceModel(BaseModel):
         description="Affine bias scale [-]: ranges gain bias_scale × r_ideal [m]; > −1, or biased "
         "ranges would shrink with distance and turn negative.",
     )
+    max_range: PositiveMetres | None = Field(
+        default=None,
+        description="Maximum range [m]: a pair farther apart than this gives no range (lost); none: no limit.",
+    )
+    link_margin: NonNegative | None = Field(
+        default=None,
+        description="Link margin [dB]: a pair whose walls and obstacles attenuate the direct path by more than "
+        "this gives no range (lost); none: no limit.",
+    )
     source: str = Field(default="", description="Where the numbers come from (citation, file, fit).")
     calibration: dict[str, Any] | None = Field(
         default=None,
@@ -72,6 +85,20 @@ class DeviceModel(BaseModel):
         if any(b <= a for a, b in zip(edges, edges[1:])):
             raise ValueError(f"sigma_bin_edges must increase strictly, got {list(edges)}")
         return self
+
+    @model_serializer(mode="wrap")
+    def _omit_unset(self, handler: Any) -> Any:
+        data = handler(self)
+        if isinstance(data, dict):
+            for name in OMITTED_WHEN_UNSET:
+                if data.get(name, 0) is None:
+                    del data[name]
+        return data
+
+    @property
+    def has_range_limits(self) -> bool:
+        """Whether some pairs may be lost (a maximum range or a link margin is set)."""
+        return self.max_range is not None or self.link_margin is not None
 
     @property
     def max_modelled_range(self) -> float:

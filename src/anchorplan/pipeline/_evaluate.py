@@ -3,6 +3,11 @@
 Tag points are processed in chunks of at most ``chunk_size`` simulated ranges, so memory is
 bounded by the chunk, not by the sweep; the counter-based random streams make the numbers
 independent of the chunking.
+
+With an environment that has walls or obstacles, or a device with range limits, each chunk's
+ranges go through :func:`~anchorplan.ranging.ranges_through_walls` (added bias and σ of crossed
+materials, stand-in devices, lost pairs as NaN); where nothing is crossed and nothing can be
+lost, the perturbation runs alone, exactly as without an environment.
 """
 
 from __future__ import annotations
@@ -12,8 +17,9 @@ from typing import Callable
 
 import numpy as np
 
+from anchorplan.environment import PathEffects
 from anchorplan.pipeline._fusion import Fused, FusionFunction, SolveFunction
-from anchorplan.ranging import ideal_ranges, tag_keys
+from anchorplan.ranging import ideal_ranges, ranges_through_walls, tag_keys
 
 PerturbFunction = Callable[..., np.ndarray]
 
@@ -51,6 +57,8 @@ def evaluate_group(
     chunk_size: int,
     on_chunk: Callable[[int], None] | None = None,
     first_tag: int = 0,
+    environment=None,
+    stand_ins: tuple = (),
 ) -> GroupOutcome:
     """Simulate one ranging group over all tag points and fuse with every evaluator.
 
@@ -74,6 +82,11 @@ def evaluate_group(
         Index of ``tag_positions[0]`` in the group's tag points: a slice of a group's tags
         draws the same numbers as the whole group does for those tags (tag ``i`` uses
         ``tag_keys(group_key, first_tag + i)``), so a group can be split across workers.
+    environment : Environment, optional
+        Walls and obstacles on the anchor–tag paths (``path_effects``); none: a clear box.
+    stand_ins : tuple of DeviceModel
+        Device models of the environment's calibrated NLOS conditions (``PathEffects.condition_device``
+        indexes them).
     """
     n_tags, n_anchors = len(tag_positions), len(anchor_positions)
     tags_per_chunk = max(1, chunk_size // max(1, n_repeats * n_anchors))
@@ -86,7 +99,14 @@ def evaluate_group(
         stop = min(n_tags, start + tags_per_chunk)
         ideal = ideal_ranges(anchor_positions, tag_positions[start:stop])
         beyond += int((ideal > device.max_modelled_range).sum())
-        ranges = perturb(ideal, device, n_repeats, keys_all[start:stop], bias_mode)
+        keys = keys_all[start:stop]
+        effects = None if environment is None else environment.path_effects(anchor_positions, tag_positions[start:stop])
+        if (effects is None or effects.is_clear) and not device.has_range_limits:
+            ranges = perturb(ideal, device, n_repeats, keys, bias_mode)
+        else:
+            if effects is None:
+                effects = PathEffects.none(*ideal.shape)
+            ranges = ranges_through_walls(ideal, device, n_repeats, keys, bias_mode, effects, perturb, stand_ins)
         done = 0
         for evaluator in evaluators:
             fused: Fused = evaluator.fuse(anchor_positions, ranges, evaluator.solve)

@@ -90,6 +90,15 @@ class DesignPlan:
         return int(sum(task.n_solves for task in self.tasks))
 
 
+def site_environment(scenario: Scenario):
+    """The scenario's environment where it is more than a plain box (walls, obstacles, a floor
+    plan), else None: a box run takes the exact code path it took before environments existed."""
+    from anchorplan.environment import BoxEnvironment
+
+    environment = scenario.environment
+    return None if isinstance(environment, BoxEnvironment) else environment
+
+
 def evaluators_for(scenario: Scenario, fusions, solvers, solver_steps, fusion_steps) -> tuple[Evaluator, ...]:
     """The (fusion, solver) pairs of a task, fusion outer, solver inner (the table's order)."""
     sim = scenario.simulation
@@ -125,6 +134,8 @@ def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size:
     evaluators = evaluators_for(scenario, sim.fusion, sim.solvers, steps.solvers, steps.fusions)
     searched = searched_arrangements(scenario, steps.strategies)
     candidates = scenario_candidates(scenario) if searched else None
+    environment = site_environment(scenario)
+    stand_ins = tuple(getattr(environment, "stand_in_devices", ()))
     tasks: list[GroupTask] = []
     searches: list[SearchedGroup] = []
 
@@ -134,6 +145,7 @@ def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size:
             device=group.device, n_repeats=group.n_repeats, key=combination_key(seed, group.index),
             evaluators=evaluators, perturb=steps.perturb, bias_mode=sim.bias_mode, chunk_size=chunk_size,
             n_solves=planned_solves(len(tags), group.n_repeats, sim.fusion, len(sim.solvers)), finalist=finalist,
+            environment=environment, stand_ins=stand_ins,
         ))
         return len(tasks) - 1
 

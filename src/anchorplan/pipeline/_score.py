@@ -2,7 +2,14 @@
 
 Pure functions: errors in, numbers out. :func:`score_errors` gives F(ε) with its limits at
 every threshold and the error statistics; :func:`geometry_notes` the weak-geometry warnings
-of a layout; :func:`combination_row` one row of ``combinations.csv``.
+of a layout; :func:`combination_row` one row of ``combinations.csv``; :func:`anchor_visibility`
+the anchors in line of sight and in range of each tag point in an environment with walls.
+
+A failed localization (NaN fused position: every solve of the tag point failed, or it had
+fewer usable ranges than a 3-D solve needs) has error NaN, which the ECDF counts as above
+every threshold (error +∞ for F): failures lower F. The error statistics are over the
+localized tag points; ``localized_fraction`` (in an environment that is not a plain box) says
+how many that is.
 """
 
 from __future__ import annotations
@@ -15,6 +22,7 @@ from anchorplan.geometry import outside_hull, planarity
 from anchorplan.models._device import DeviceModel
 from anchorplan.models._scenario import Scenario, Target
 from anchorplan.pipeline._evaluate import GroupOutcome
+from anchorplan.ranging import ideal_ranges, lost_pairs
 from anchorplan.statistics import ecdf, ecdf_limits, error_summary, expanded_uncertainty_of_mean, localization_errors
 
 #: Anchors thinner than this [m] (smallest principal std) count as one plane.
@@ -84,6 +92,32 @@ def geometry_notes(thickness: float, outside: float, beyond_sigma: float, max_mo
     return notes
 
 
+def anchor_visibility(environment, anchor_positions: np.ndarray, tag_positions: np.ndarray,
+                      device: DeviceModel) -> tuple[np.ndarray, np.ndarray]:
+    """Anchors in line of sight and anchors in range of each tag point.
+
+    Parameters
+    ----------
+    environment : Environment
+        Gives ``path_effects`` (crossings and attenuation per pair).
+    anchor_positions : (n_anchors, 3) array [m]
+    tag_positions : (n_tags, 3) array [m]
+    device : DeviceModel
+        Its ``max_range`` [m] and ``link_margin`` [dB] decide which pairs are lost.
+
+    Returns
+    -------
+    n_los : (n_tags,) int array [-]
+        Anchors whose direct path crosses no wall or obstacle.
+    n_in_range : (n_tags,) int array [-]
+        Anchors that give a range (not lost: distance ≤ max_range, attenuation ≤ link_margin).
+    """
+    effects = environment.path_effects(anchor_positions, tag_positions)
+    lost = lost_pairs(ideal_ranges(anchor_positions, tag_positions), effects.attenuation,
+                      device.max_range, device.link_margin)
+    return (np.asarray(effects.crossings) == 0).sum(axis=1), (~lost).sum(axis=1)
+
+
 def combination_row(
     scenario: Scenario,
     parameters: dict[str, Any],
@@ -93,6 +127,7 @@ def combination_row(
     outcome: GroupOutcome,
     key: tuple[str, str],
     geometry: tuple[float, float] | None = None,
+    visibility: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[dict[str, Any], np.ndarray, list[str]]:
     """One row of the combinations table, the per-tag errors and the warnings.
 
@@ -110,6 +145,10 @@ def combination_row(
     key : (fusion, solver)
     geometry : (planarity, outside share), optional
         Precomputed :func:`layout_geometry` (shared by the combinations of one layout).
+    visibility : (n_los, n_in_range), optional
+        :func:`anchor_visibility` of the layout, in an environment that is not a plain box: the
+        row then gains ``localized_fraction`` [-] and the means over tag points of
+        ``n_anchors_los`` and ``n_anchors_in_range`` [-].
     """
     thickness, outside = geometry if geometry is not None else layout_geometry(anchor_positions, tag_positions)
     estimated = outcome.positions[key]
@@ -126,5 +165,9 @@ def combination_row(
     row["anchor_planarity"] = thickness
     row["tags_outside_hull"] = outside
     row["ranges_beyond_sigma_table"] = outcome.beyond_sigma_fraction
+    if visibility is not None:
+        row["localized_fraction"] = float(np.isfinite(errors).mean())
+        row["n_anchors_los"] = float(np.mean(visibility[0]))
+        row["n_anchors_in_range"] = float(np.mean(visibility[1]))
     row["warnings"] = "; ".join(notes)
     return row, errors, notes

@@ -66,6 +66,10 @@ class GroupTask:
     finalist : int or None
         Rank (0 = best screened) of the searched placement this task confirms; None for a
         fixed arrangement.
+    environment : Environment or None
+        Walls and obstacles the ranges pass through (none for a box: nothing crossed).
+    stand_ins : tuple of DeviceModel
+        The environment's stand-in device models (calibrated NLOS conditions of materials).
     """
 
     index: int
@@ -81,6 +85,8 @@ class GroupTask:
     chunk_size: int
     n_solves: int
     finalist: int | None = None
+    environment: Any = None
+    stand_ins: tuple = ()
 
     @property
     def outcome_keys(self) -> list[tuple[str, str]]:
@@ -97,6 +103,7 @@ def run_task(task: GroupTask, on_chunk: Callable[[int], None] | None = None, fir
     return evaluate_group(
         task.anchor_positions, task.tag_positions, task.device, task.n_repeats, task.key,
         list(task.evaluators), task.perturb, task.bias_mode, task.chunk_size, on_chunk, first_tag,
+        task.environment, task.stand_ins,
     )
 
 

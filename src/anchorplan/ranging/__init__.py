@@ -3,5 +3,7 @@
 from anchorplan.ranging._ideal import ideal_ranges
 from anchorplan.ranging._perturb import BIAS_MODES, perturb_ranges
 from anchorplan.ranging._streams import combination_key, combination_keys, tag_keys
+from anchorplan.ranging._walls import lost_pairs, ranges_through_walls
 
-__all__ = ["BIAS_MODES", "combination_key", "combination_keys", "ideal_ranges", "perturb_ranges", "tag_keys"]
+__all__ = ["BIAS_MODES", "combination_key", "combination_keys", "ideal_ranges", "lost_pairs", "perturb_ranges",
+           "ranges_through_walls", "tag_keys"]

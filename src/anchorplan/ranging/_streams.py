@@ -23,6 +23,7 @@ _TO_UNIT = 1.0 / 9007199254740992.0  # 2**-53
 BIAS_SALT = np.uint64(0x243F6A8885A308D3)
 NOISE_SALT = np.uint64(0x13198A2E03707344)
 TAG_SALT = np.uint64(0xA4093822299F31D0)
+WALL_SALT = np.uint64(0x082EFA98EC4E6C89)  # the added σ of walls and obstacles crossed
 
 
 @njit(cache=True, inline="always")
