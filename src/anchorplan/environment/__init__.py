@@ -5,6 +5,7 @@ anchor–tag path (:meth:`Environment.path_effects`). A :class:`Site` is the ``s
 scenario; :class:`SiteEnvironment` turns it into an environment.
 """
 
+import anchorplan.models  # noqa: F401  first: the scenario model imports this package's Site (import cycle)
 from anchorplan.environment._base import BoxEnvironment, Environment
 from anchorplan.environment._effects import PathEffects
 from anchorplan.environment._materials import DEFAULT_MATERIALS, Material, dielectric

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
@@ -11,9 +12,14 @@ from pydantic import (
     Field,
     ValidationInfo,
     field_validator,
+    model_serializer,
     model_validator,
 )
 
+# the submodules, not the package: anchorplan.environment imports the models first (import cycle)
+from anchorplan.environment._base import BoxEnvironment
+from anchorplan.environment._site import Site
+from anchorplan.environment._site_environment import SiteEnvironment
 from anchorplan.geometry import WALLS, in_plane_axes
 from anchorplan.models._device import DeviceModel
 from anchorplan.models._types import Coordinate, Flag, Integer, Name, NonNegative, Point, PositiveMetres, Real
@@ -250,7 +256,12 @@ class Scenario(_Frozen):
 
     name: Name = Field(default="scenario", description="Short name (≤ 64 characters, no '/'); used for the default results folder.")
     description: str = Field(default="", description="Free text.")
-    domain: Domain = Field(description="The localization domain (box).")
+    domain: Domain | None = Field(default=None, description="The localization domain (box); give either domain or site.")
+    site: Site | None = Field(
+        default=None,
+        description="A floor plan (walls, openings, obstacles, tag regions, anchor places; see docs/sites.md), "
+        "inline or as {file: site.yaml}; replaces domain, tag_region and anchor_places.",
+    )
     tag_region: TagRegion = Field(default_factory=lambda: TagRegion(counts=(5, 5, 3)), description="Where tags are localized.")
     anchor_places: AnchorPlaces = Field(default_factory=AnchorPlaces, description="Where anchors may be mounted.")
     arrangements: tuple[Arrangement, ...] = Field(
@@ -268,13 +279,54 @@ class Scenario(_Frozen):
     energy: Energy = Field(default_factory=Energy, description="Energy and time parameters.")
     seed: Integer | None = Field(default=None, ge=0, description="Random seed; none: fresh entropy, recorded in the results.")
 
-    @property
-    def environment(self):
-        """Where the tags and anchors are (:mod:`anchorplan.environment`): the box of ``domain``
-        as a :class:`~anchorplan.environment.BoxEnvironment`."""
-        from anchorplan.environment import BoxEnvironment
-
+    @cached_property
+    def environment(self) -> BoxEnvironment | SiteEnvironment:
+        """Where the tags and anchors are (:mod:`anchorplan.environment`): a
+        :class:`~anchorplan.environment.BoxEnvironment` for ``domain``, a
+        :class:`~anchorplan.environment.SiteEnvironment` for ``site``."""
+        if self.site is not None:
+            return SiteEnvironment(self.site)
+        assert self.domain is not None
         return BoxEnvironment(self.domain.minimum, self.domain.maximum)
+
+    @model_serializer(mode="wrap")
+    def _omit_unused_environment(self, handler: Any) -> Any:
+        # the unused one of domain / site is left out, so a box scenario dumps as it always did
+        data = handler(self)
+        if isinstance(data, dict):
+            for name in ("domain", "site"):
+                if data.get(name, 0) is None:
+                    del data[name]
+            if self.site is not None:
+                data.pop("tag_region", None)
+                data.pop("anchor_places", None)
+                if isinstance(data.get("site"), dict):
+                    # the drawing's walls are merged into the site already: reading it again would double them
+                    data["site"].pop("plan", None)
+        return data
+
+    @field_validator("site", mode="before")
+    @classmethod
+    def _site_file(cls, site: Any, info: ValidationInfo) -> Any:
+        from pathlib import Path
+
+        from anchorplan._errors import InputError
+        from anchorplan.environment import load_site
+
+        if not (isinstance(site, dict) and set(site) == {"file"}):
+            return site
+        if not isinstance(site["file"], str) or not site["file"]:
+            raise InputError("site.file", site["file"], "must be the path of a site YAML file")
+        path = Path(site["file"])
+        if not path.is_absolute():
+            path = Path((info.context or {}).get("base_dir", ".")) / path
+        if not path.is_file():
+            raise InputError("site.file", site["file"], f"no such file ({path})")
+        try:
+            return load_site(str(path))
+        except InputError as exc:
+            field = exc.field if exc.field.startswith("site") else f"site.{exc.field}"
+            raise InputError(field, exc.value, f"{exc.reason} (in {path.name})") from None
 
     @field_validator("devices", mode="before")
     @classmethod
@@ -299,6 +351,15 @@ class Scenario(_Frozen):
     def _inside_domain(self) -> "Scenario":
         from anchorplan._errors import InputError
 
+        if (self.domain is None) == (self.site is None):
+            raise InputError("site" if self.site is not None else "domain", None,
+                             "give exactly one of 'domain' (a box) and 'site' (a floor plan)")
+        if self.site is not None:
+            for name in ("tag_region", "anchor_places"):
+                if name in self.model_fields_set:
+                    raise InputError(name, None, f"a site takes its {name.replace('_', ' ')}s from "
+                                     f"site.{'tag_regions' if name == 'tag_region' else 'anchor_places'}; remove '{name}'")
+            return self._unique_names()
         region, environment = self.tag_region, self.environment
         for label, corner in (("minimum", region.minimum), ("maximum", region.maximum)):
             if corner is not None and not environment.contains(np.asarray(corner)[None])[0]:
@@ -319,8 +380,13 @@ class Scenario(_Frozen):
         for i, area in enumerate(self.anchor_places.areas):
             for axis, (low, high) in area.extent.items():
                 index = "xyz".index(axis)
-                if low < self.domain.minimum[index] - 1e-9 or high > self.domain.maximum[index] + 1e-9:
+                if low < environment.bounds[0, index] - 1e-9 or high > environment.bounds[1, index] + 1e-9:
                     raise InputError(f"anchor_places.areas[{i}].extent.{axis}", [low, high], "outside the domain")
+        return self._unique_names()
+
+    def _unique_names(self) -> "Scenario":
+        from anchorplan._errors import InputError
+
         names = [device.name for device in self.devices]
         if len(set(names)) != len(names):
             raise InputError("devices", names, "device names must be unique")

@@ -17,12 +17,15 @@ from anchorplan.pipeline._strategies import ARRANGEMENT_STRATEGIES, Candidates, 
 
 
 def tag_positions(scenario: Scenario) -> np.ndarray:
-    """The scenario's tag points (n_tags, 3) [m]: explicit points, or the region's uniform grid.
+    """The scenario's tag points (n_tags, 3) [m]: explicit points, or the region's uniform grid;
+    a site's come from its tag regions (``site.tag_regions``).
 
     The planned run's size is checked first (:func:`~anchorplan.pipeline._limits.check_run_size`),
     so an absurd grid is refused by its field instead of allocated.
     """
     check_run_size(scenario)
+    if scenario.site is not None:
+        return scenario.environment.tag_points()
     region = scenario.tag_region
     if region.points is not None:
         return np.asarray(region.points, float)

@@ -81,6 +81,8 @@ def physical_memory() -> float:
 
 def _tag_point_count(scenario: Scenario) -> tuple[float, str]:
     """Tag points [-] and the field that sets them."""
+    if scenario.site is not None:
+        return float(len(scenario.environment.tag_points())), "site.tag_regions"
     region = scenario.tag_region
     if region.points is not None:
         return float(len(region.points)), "tag_region.points"
@@ -126,10 +128,12 @@ def planned_run(scenario: Scenario, chunk_size: int | None = None) -> RunSize:
     sim = scenario.simulation
     tags, _ = _tag_point_count(scenario)
     candidates = float(len(scenario.anchor_places.points))
-    for area in scenario.anchor_places.areas:
+    for area in () if scenario.site is not None else scenario.anchor_places.areas:
         u, v = plane_grid_counts(area.plane, *scenario.environment.bounds,
                                  dict(area.extent), area.counts, area.spacing)
         candidates += u * v
+    if scenario.site is not None:
+        candidates = float(len(scenario.environment.candidate_places()))
     counts = float(len(scenario.anchors.values))
     layouts = len(scenario.arrangements) * counts
     groups = layouts * len(scenario.devices) * len(sim.repeats)
@@ -160,7 +164,7 @@ def check_run_size(scenario: Scenario, chunk_size: int | None = None) -> RunSize
     if tags < MIN_TAG_POINTS:
         raise InputError(field, None, f"{tags:.0f} tag point{'s' if tags != 1 else ''}: F(ε_th) and its confidence "
                          f"limits from fewer than {MIN_TAG_POINTS} points say nothing; use at least {MIN_TAG_POINTS}")
-    for index, area in enumerate(scenario.anchor_places.areas):
+    for index, area in enumerate(() if scenario.site is not None else scenario.anchor_places.areas):
         u, v = plane_grid_counts(area.plane, *scenario.environment.bounds,
                                  dict(area.extent), area.counts, area.spacing)
         if u * v > MAX_CANDIDATES:

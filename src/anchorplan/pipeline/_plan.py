@@ -21,7 +21,7 @@ from anchorplan.pipeline._evaluate import Evaluator
 from anchorplan.pipeline._layouts import anchor_layouts, strategy_options, tag_positions
 from anchorplan.pipeline._optimized import SearchContext
 from anchorplan.pipeline._strategies import scenario_candidates, strategy_domain
-from anchorplan.ranging import combination_key
+from anchorplan.ranging import combination_key, ideal_ranges, lost_pairs
 from anchorplan.pipeline._tasks import GroupTask, SolveStep, planned_solves
 
 
@@ -99,6 +99,29 @@ def site_environment(scenario: Scenario):
     return None if isinstance(environment, BoxEnvironment) else environment
 
 
+def screen_effects(environment, candidate_positions: np.ndarray, tag_positions: np.ndarray, device) -> Any:
+    """What the walls and range limits do to each (tag point, candidate place) pair, for the
+    placement screen: the path's bias [m] and added σ [m], and whether the pair gives a range.
+
+    A pair drawn from a stand-in device (a material's calibrated NLOS condition) gets that
+    device's extra bias ``β_s(d) − β(d)`` and extra σ ``sqrt(max(0, σ_s(d)² − σ(d)² + (A_s² − A²)/3))``
+    over the scenario's device at the pair's distance ``d`` [m].
+    """
+    from anchorplan.placement import PairEffects
+
+    effects = environment.path_effects(candidate_positions, tag_positions)
+    distance = ideal_ranges(candidate_positions, tag_positions)
+    bias, variance = np.array(effects.bias, float), np.asarray(effects.sigma, float) ** 2
+    for j, stand_in in enumerate(getattr(environment, "stand_in_devices", ())):
+        pairs = np.asarray(effects.condition_device) == j
+        d = distance[pairs]
+        bias[pairs] += stand_in.biased(d) - device.biased(d)
+        variance[pairs] += np.maximum(0.0, stand_in.sigma_at(d) ** 2 - device.sigma_at(d) ** 2
+                                      + (stand_in.accuracy**2 - device.accuracy**2) / 3.0)
+    usable = ~lost_pairs(distance, effects.attenuation, device.max_range, device.link_margin)
+    return PairEffects(bias, np.sqrt(variance), usable)
+
+
 def evaluators_for(scenario: Scenario, fusions, solvers, solver_steps, fusion_steps) -> tuple[Evaluator, ...]:
     """The (fusion, solver) pairs of a task, fusion outer, solver inner (the table's order)."""
     sim = scenario.simulation
@@ -150,13 +173,17 @@ def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size:
         return len(tasks) - 1
 
     n_searches = sum(1 for g in groups if g.arrangement in searched)
+    pair_effects: dict[str, Any] = {}
     for group in groups:
         if group.arrangement not in searched:
             add_task(group, layouts[(group.arrangement, group.n_anchors)])
             continue
         index, strategy, options = searched[group.arrangement]
+        if environment is not None and group.device.name not in pair_effects:
+            pair_effects[group.device.name] = screen_effects(environment, candidates.positions, tags, group.device)
         context = SearchContext(tags, group.device, group.n_repeats, sim.bias_mode,
-                                tuple(scenario.target.error_thresholds), int(combination_key(seed, group.index)))
+                                tuple(scenario.target.error_thresholds), int(combination_key(seed, group.index)),
+                                pair_effects.get(group.device.name))
         field_name = f"arrangements[{index}]"
         try:
             finalists = tuple(strategy(group.n_anchors, candidates, strategy_domain(scenario), context=context, **options))

@@ -63,8 +63,11 @@ def build_candidates(places: AnchorPlaces, domain: Domain) -> Candidates:
 
 
 def scenario_candidates(scenario: Scenario) -> Candidates:
-    """The candidate places of a scenario: the grids on the box faces of ``anchor_places`` and
-    its explicit points (:func:`build_candidates`)."""
+    """The candidate places of a scenario: for a box, the grids on the faces of ``anchor_places``
+    and its explicit points (:func:`build_candidates`); for a site, its environment's places
+    (labels ``wall:<id>``, ``ceiling``, ``point``)."""
+    if scenario.site is not None:
+        return scenario.environment.candidate_places()
     return build_candidates(scenario.anchor_places, scenario.domain)
 
 
