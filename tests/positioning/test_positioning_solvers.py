@@ -125,17 +125,17 @@ def test_nelder_mead_budget_reports_not_converged(rng):
 
 
 @pytest.mark.parametrize("solver", SOLVER_NAMES)
-def test_nan_range_reports_not_converged(solver, rng):
+def test_nan_range_masks_that_anchor(solver, rng):
+    """A NaN range drops that anchor from that problem only; the others are untouched."""
     anchors = LAYOUTS["walls"](6, rng)
     points = tag_points(10, rng)
     ranges = true_ranges(anchors, points)
     ranges[3, 2] = np.nan
-    result = locate(anchors, ranges, solver, full_output=True)
-    assert not result.converged[3]
-    assert np.isnan(result.cost[3])
-    others = np.delete(np.arange(10), 3)
-    assert np.all(result.converged[others])
-    np.testing.assert_allclose(result.positions[others], points[others], atol=TOLERANCE[solver])
+    result = locate(anchors, ranges, solver, full_output=True, **TIGHT[solver])
+    assert np.all(result.converged) and result.n_unlocalizable == 0
+    np.testing.assert_allclose(result.positions, points, atol=TOLERANCE[solver])
+    unmasked = locate(anchors, np.delete(ranges, 3, axis=0), solver, full_output=True, **TIGHT[solver])
+    np.testing.assert_array_equal(np.delete(result.positions, 3, axis=0), unmasked.positions)
 
 
 @pytest.mark.parametrize("solver", ["gauss-newton", "levenberg-marquardt", "nelder-mead"])

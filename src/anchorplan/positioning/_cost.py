@@ -13,10 +13,13 @@ from anchorplan.positioning._validate import as_anchor_positions, as_ranges
 def point_cost(x: float, y: float, z: float, anchors: np.ndarray, ranges_row: np.ndarray) -> float:
     """Cost at one point, summed over anchors in index order (the order scipy tests reproduce).
 
-    ``anchors`` is ``(K, 3)`` [m], ``ranges_row`` is ``(K,)`` [m]; returns [m²].
+    ``anchors`` is ``(K, 3)`` [m], ``ranges_row`` is ``(K,)`` [m]; returns [m²]. A NaN range
+    masks its anchor: its term is skipped, so the sum equals the one with that anchor deleted.
     """
     total = 0.0
     for k in range(anchors.shape[0]):
+        if ranges_row[k] != ranges_row[k]:
+            continue
         dx = x - anchors[k, 0]
         dy = y - anchors[k, 1]
         dz = z - anchors[k, 2]
@@ -46,7 +49,8 @@ def range_cost(anchor_positions: ArrayLike, ranges: ArrayLike, positions: ArrayL
     Returns
     -------
     (...) float64 array [m²]
-        ``Σ_k (‖p − a_k‖ − r_k)²`` per problem (NaN where a range is NaN).
+        ``Σ_k (‖p − a_k‖ − r_k)²`` per problem over its non-NaN ranges (a NaN range masks
+        that anchor; a row of NaN gives 0).
     """
     anchors = as_anchor_positions(anchor_positions)
     values = as_ranges(ranges, anchors.shape[0])

@@ -19,7 +19,8 @@ import numpy as np
 from numba import njit, prange
 
 from anchorplan.positioning._multistart import mirror_multistart
-from anchorplan.positioning._result import LocateResult
+from anchorplan.positioning._result import LocateResult, mark_unlocalizable
+from anchorplan.positioning._mask import unlocalizable_mask
 from anchorplan.positioning._validate import as_flat_problems
 
 MAX_ITERATIONS = 50
@@ -83,8 +84,9 @@ CONVERGED = 1
 STOPPED = 2
 
 # Lane state layout: one row per lane.
-_X, _Y, _Z, _COST, _G0, _G1, _G2, _H00, _H01, _H02, _H11, _H12, _H22, _DIAG, _MU, _NU = range(16)
-_N_FIELDS = 16
+_X, _Y, _Z, _COST, _G0, _G1, _G2, _H00, _H01, _H02, _H11, _H12, _H22, _DIAG, _MU, _NU, _EXTENT, _USABLE = range(18)
+_N_FIELDS = 18
+"""The last two: the problem's largest usable ‖a_k‖ [m] and number of usable anchors (cost noise)."""
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
@@ -102,6 +104,8 @@ def _evaluate(x, y, z, ax, ay, az, ranges, i, exact_hessian):
     h22 = 0.0
     diagonal = 0.0
     for k in range(ax.shape[0]):
+        if ranges[i, k] != ranges[i, k]:
+            continue  # a NaN range masks anchor k out of this problem
         dx = x - ax[k]
         dy = y - ay[k]
         dz = z - az[k]
@@ -195,8 +199,19 @@ def _cost_noise(cost, x, y, z, anchor_extent, n_anchors):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _begin(state, lane, initial, ranges, i, ax, ay, az, low, high, has_bounds, exact_hessian):
-    """Load a problem into a lane: clip the start, evaluate there; False if the cost is not finite."""
+def _begin(state, lane, initial, ranges, i, ax, ay, az, anchor_extent, low, high, has_bounds, exact_hessian):
+    """Load a problem into a lane: clip the start, evaluate there; False if the cost is not finite.
+
+    A problem with NaN ranges keeps the cost-noise constants of its usable anchors only."""
+    usable = 0
+    for k in range(ax.shape[0]):
+        usable += ranges[i, k] == ranges[i, k]
+    if usable == ax.shape[0]:
+        state[lane, _EXTENT] = anchor_extent
+    else:
+        ux, uy, uz = _usable_anchors(ax, ay, az, ranges, i)
+        state[lane, _EXTENT] = _anchor_extent(ux, uy, uz)
+    state[lane, _USABLE] = float(usable)
     x = _clip(initial[i, 0], low[0], high[0], has_bounds)
     y = _clip(initial[i, 1], low[1], high[1], has_bounds)
     z = _clip(initial[i, 2], low[2], high[2], has_bounds)
@@ -226,7 +241,7 @@ def _store_point(state, lane, x, y, z, cost, g0, g1, g2, h00, h01, h02, h11, h12
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _gauss_newton_iteration(state, lane, ranges, i, ax, ay, az, anchor_extent, low, high, has_bounds, xtol, gtol):
+def _gauss_newton_iteration(state, lane, ranges, i, ax, ay, az, low, high, has_bounds, xtol, gtol):
     """One Gauss–Newton iteration (with its step halvings) on a lane; returns (status, counted)."""
     g0 = state[lane, _G0]
     g1 = state[lane, _G1]
@@ -254,7 +269,7 @@ def _gauss_newton_iteration(state, lane, ranges, i, ax, ay, az, anchor_extent, l
         return CONVERGED, True
     s0, s1, s2 = _bounded_step(x, y, z, s0, s1, s2, low, high, has_bounds, xtol)
     cost = state[lane, _COST]
-    ceiling = cost + _cost_noise(cost, x, y, z, anchor_extent, ax.shape[0])
+    ceiling = cost + _cost_noise(cost, x, y, z, state[lane, _EXTENT], state[lane, _USABLE])
     fraction = 1.0
     for _ in range(MAX_HALVINGS):
         xn = _clip(x + fraction * s0, low[0], high[0], has_bounds)
@@ -297,17 +312,18 @@ def _gauss_newton_kernel(
     max_iterations,
     xtol,
     gtol,
+    skip,
     positions,
     converged,
     iterations,
     costs,
 ):
-    """Gauss–Newton, round-robin over ``LANES`` problems per thread, one problem at a time each."""
+    """Gauss–Newton, round-robin over ``LANES`` problems per thread, one problem at a time each.
+
+    Problems with ``skip[i]`` (unlocalizable) are left untouched: the caller fills them in."""
     n_problems = ranges.shape[0]
     n_chunks = (n_problems + CHUNK - 1) // CHUNK
-    anchor_extent = 0.0
-    for k in range(ax.shape[0]):
-        anchor_extent = max(anchor_extent, np.sqrt(ax[k] * ax[k] + ay[k] * ay[k] + az[k] * az[k]))
+    anchor_extent = _anchor_extent(ax, ay, az)
     for chunk in prange(n_chunks):
         stop = min(n_problems, (chunk + 1) * CHUNK)
         state = np.empty((LANES, _N_FIELDS))
@@ -319,8 +335,10 @@ def _gauss_newton_kernel(
             while upcoming < stop:
                 i = upcoming
                 upcoming += 1
+                if skip[i]:
+                    continue
                 if (
-                    _begin(state, lane, initial, ranges, i, ax, ay, az, low, high, has_bounds, False)
+                    _begin(state, lane, initial, ranges, i, ax, ay, az, anchor_extent, low, high, has_bounds, False)
                     and max_iterations > 0
                 ):
                     lane_problem[lane] = i
@@ -334,7 +352,7 @@ def _gauss_newton_kernel(
                 if i < 0:
                     continue
                 status, counted = _gauss_newton_iteration(
-                    state, lane, ranges, i, ax, ay, az, anchor_extent, low, high, has_bounds, xtol, gtol
+                    state, lane, ranges, i, ax, ay, az, low, high, has_bounds, xtol, gtol
                 )
                 if counted:
                     lane_count[lane] += 1
@@ -348,8 +366,10 @@ def _gauss_newton_kernel(
                 while upcoming < stop:
                     j = upcoming
                     upcoming += 1
+                    if skip[j]:
+                        continue
                     if (
-                        _begin(state, lane, initial, ranges, j, ax, ay, az, low, high, has_bounds, False)
+                        _begin(state, lane, initial, ranges, j, ax, ay, az, anchor_extent, low, high, has_bounds, False)
                         and max_iterations > 0
                     ):
                         lane_problem[lane] = j
@@ -412,12 +432,18 @@ def _gauss_newton_kernel(
     _LDELTA,
     _LCAPPED,
     _LLENGTH,
-) = [field * BLOCK for field in range(40)]
-_LSIZE = 40 * BLOCK
+    _LEXTENT,
+    _LRADIUS,
+    _LUSABLE,
+) = [field * BLOCK for field in range(43)]
+_LSIZE = 43 * BLOCK
 """Fields: point, cost, gradient, Hessian (with its diagonal term D), μ, ν, iterations, status,
 fresh (just loaded, to be evaluated), trial point, the step phase's flags (H + μI definite,
 gradient converged, step below xtol) and predicted decrease, the trial evaluation, then the
-trust radius Δ, whether the step was cut to Δ and the (cut) step length."""
+trust radius Δ, whether the step was cut to Δ and the (cut) step length; last the problem's
+own anchor constants, from its usable (unmasked) anchors only: largest ‖a_k‖ [m] (cost noise),
+Δ₀ [m] and the number of usable anchors (so a masked solve is the solve with those anchors
+deleted)."""
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
@@ -533,7 +559,8 @@ def _lm_evaluate_phase(state, lane_ranges, ax, ay, az):
 
     Anchors outside, lanes inside: each anchor's terms are added to all lanes' sums with vector
     instructions (the per-anchor sqrt and division dominate the solve). ``lane_ranges[k·BLOCK + j]``
-    holds lane j's range to anchor k.
+    holds lane j's range to anchor k; a NaN there masks anchor k for lane j: its residual e and
+    weight w are selected to 0, so every sum gets + 0.0 (exact) and equals the sum without it.
     """
     for j in range(BLOCK):
         state[_LNC + j] = 0.0
@@ -561,13 +588,16 @@ def _lm_evaluate_phase(state, lane_ranges, ax, ay, az):
             d = np.sqrt(dx * dx + dy * dy + dz * dz)
             inv_d = 1.0 / d
             r = lane_ranges[row + j]
+            usable = r == r
             e = d - r
+            e = e if usable else 0.0
             state[_LNC + j] += e * e
             s = e * inv_d
             state[_LN0 + j] += s * dx
             state[_LN1 + j] += s * dy
             state[_LN2 + j] += s * dz
             w = r * inv_d * inv_d * inv_d
+            w = w if usable else 0.0
             state[_LND + j] += s
             state[_LM00 + j] += w * dx * dx
             state[_LM01 + j] += w * dx * dy
@@ -578,7 +608,7 @@ def _lm_evaluate_phase(state, lane_ranges, ax, ay, az):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
-def _lm_update_phase(state, n_anchors, anchor_extent, initial_radius, max_iterations):
+def _lm_update_phase(state, max_iterations):
     """Per lane: accept or reject the trial point, update μ, ν and Δ, count, and set the status.
 
     The outcomes of one Levenberg–Marquardt iteration as masks: gradient converged (not
@@ -609,8 +639,8 @@ def _lm_update_phase(state, n_anchors, anchor_extent, initial_radius, max_iterat
         tried = stepping & ok & (state[_LSMALL + j] == 0.0)
         predicted = state[_LPREDICTED + j]
         actual = 0.5 * (cost - new_cost)
-        length = 1.0 + np.sqrt(x * x + y * y + z * z) + anchor_extent
-        noise = NOISE_FACTOR * (cost + np.sqrt(n_anchors * cost) * length)
+        length = 1.0 + np.sqrt(x * x + y * y + z * z) + state[_LEXTENT + j]
+        noise = NOISE_FACTOR * (cost + np.sqrt(state[_LUSABLE + j] * cost) * length)
         accepted = tried & (predicted > 0.0) & ((actual > 0.0) | ((predicted <= noise) & (actual >= -noise)))
         rejected = tried & (not accepted)
         singular = stepping & (not ok)
@@ -658,7 +688,7 @@ def _lm_update_phase(state, n_anchors, anchor_extent, initial_radius, max_iterat
         delta = state[_LDELTA + j]
         new_delta = TRUST_SHRINK * state[_LLENGTH + j] if rejected else delta
         new_delta = TRUST_GROW * delta if accepted & capped & (ratio > 0.75) else new_delta
-        state[_LDELTA + j] = initial_radius if fresh else new_delta
+        state[_LDELTA + j] = state[_LRADIUS + j] if fresh else new_delta
         count = state[_LCOUNT + j]
         count = count + 1.0 if stepping else count
         count = 0.0 if fresh else count
@@ -680,9 +710,42 @@ def _bounding_box_diagonal(ax, ay, az):
     return np.sqrt((ax.max() - ax.min()) ** 2 + (ay.max() - ay.min()) ** 2 + (az.max() - az.min()) ** 2)
 
 
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _anchor_extent(ax, ay, az):
+    """Largest ‖a_k‖ [m] (the cost-noise length scale)."""
+    extent = 0.0
+    for k in range(ax.shape[0]):
+        extent = max(extent, np.sqrt(ax[k] * ax[k] + ay[k] * ay[k] + az[k] * az[k]))
+    return extent
+
+
+@njit(cache=True)
+def _usable_anchors(ax, ay, az, ranges, i):
+    """Coordinates of the anchors whose range in problem i is not NaN (in index order) [m]."""
+    usable = np.empty(ax.shape[0], dtype=np.bool_)
+    for k in range(ax.shape[0]):
+        usable[k] = ranges[i, k] == ranges[i, k]
+    return ax[usable], ay[usable], az[usable]
+
+
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
 def _lm_kernel(
-    ax, ay, az, ranges, initial, low, high, has_bounds, max_iterations, xtol, gtol, positions, converged, iterations, costs
+    ax,
+    ay,
+    az,
+    ranges,
+    initial,
+    low,
+    high,
+    has_bounds,
+    max_iterations,
+    xtol,
+    gtol,
+    skip,
+    positions,
+    converged,
+    iterations,
+    costs,
 ):
     """Levenberg–Marquardt on ``BLOCK`` problems at a time per thread, one per lane.
 
@@ -690,14 +753,14 @@ def _lm_kernel(
     problem has stopped writes its answer and takes the next problem of the chunk (a "fresh" lane,
     evaluated at its start by the next pass), so the slow 10–13-iteration solves do not hold the
     others up. Lanes left without a problem at the end of a chunk keep computing on their last
-    state, masked out.
+    state, masked out. Problems with ``skip[i]`` (unlocalizable) never enter a lane; the caller
+    fills them in. A problem with NaN ranges gets Δ₀, the cost-noise extent and anchor count of
+    its usable anchors, those of the whole set otherwise.
     """
     n_problems = ranges.shape[0]
     n_anchors = ranges.shape[1]
     n_chunks = (n_problems + CHUNK - 1) // CHUNK
-    anchor_extent = 0.0
-    for k in range(n_anchors):
-        anchor_extent = max(anchor_extent, np.sqrt(ax[k] * ax[k] + ay[k] * ay[k] + az[k] * az[k]))
+    anchor_extent = _anchor_extent(ax, ay, az)
     # Coincident anchors: Δ₀ = 1 m (a zero Δ would stop every problem at its start; an infinite
     # one would make the cap's Δ / (det Δ) a NaN).
     diagonal = _bounding_box_diagonal(ax, ay, az) if n_anchors > 0 else 0.0
@@ -730,6 +793,8 @@ def _lm_kernel(
                     costs[i] = state[_LCOST + j]
                     lane_problem[j] = -1
                     active -= 1
+                while upcoming < stop and skip[upcoming]:
+                    upcoming += 1
                 if lane_problem[j] < 0 and upcoming < stop:
                     i = upcoming
                     upcoming += 1
@@ -740,17 +805,30 @@ def _lm_kernel(
                     state[_LZ + j] = min(max(initial[i, 2], lo2), hi2)
                     state[_LFRESH + j] = 1.0
                     state[_LSTATUS + j] = RUNNING
+                    usable = 0
                     for k in range(n_anchors):
                         lane_ranges[k * BLOCK + j] = ranges[i, k]
+                        usable += ranges[i, k] == ranges[i, k]
+                    if usable == n_anchors:
+                        state[_LEXTENT + j] = anchor_extent
+                        state[_LRADIUS + j] = initial_radius
+                    else:
+                        # The same functions on the usable anchors: the deleted-anchor solve's values.
+                        ux, uy, uz = _usable_anchors(ax, ay, az, ranges, i)
+                        masked_diagonal = _bounding_box_diagonal(ux, uy, uz)
+                        state[_LEXTENT + j] = _anchor_extent(ux, uy, uz)
+                        state[_LRADIUS + j] = TRUST_RADIUS * masked_diagonal if masked_diagonal > 0.0 else 1.0
+                    state[_LUSABLE + j] = float(usable)
             if active == 0:
                 break
             _lm_step_phase(state, lo0, lo1, lo2, hi0, hi1, hi2, has_bounds, xtol, gtol)
             _lm_evaluate_phase(state, lane_ranges, ax, ay, az)
-            _lm_update_phase(state, n_anchors, anchor_extent, initial_radius, limit)
+            _lm_update_phase(state, limit)
 
 
 def _run_kernel(exact_hessian, anchors, ranges, initial, bounds, max_iterations, xtol, gtol):
     n_problems = ranges.shape[0]
+    skip = unlocalizable_mask(ranges, bounds)
     positions = np.empty((n_problems, 3))
     converged = np.empty(n_problems, dtype=np.bool_)
     iterations = np.empty(n_problems, dtype=np.int64)
@@ -771,12 +849,13 @@ def _run_kernel(exact_hessian, anchors, ranges, initial, bounds, max_iterations,
         int(max_iterations),
         float(xtol),
         float(gtol),
+        skip,
         positions,
         converged,
         iterations,
         costs,
     )
-    return LocateResult(positions, converged, iterations, costs)
+    return mark_unlocalizable(LocateResult(positions, converged, iterations, costs), skip)
 
 
 def levenberg_marquardt(

@@ -41,6 +41,7 @@ def locate(
     initial: str | ArrayLike | None = ...,
     *,
     bounds: ArrayLike | None = ...,
+    mask: ArrayLike | None = ...,
     full_output: Literal[False] = ...,
     **options: Any,
 ) -> np.ndarray: ...
@@ -54,6 +55,7 @@ def locate(
     initial: str | ArrayLike | None = ...,
     *,
     bounds: ArrayLike | None = ...,
+    mask: ArrayLike | None = ...,
     full_output: Literal[True],
     **options: Any,
 ) -> LocateResult: ...
@@ -66,6 +68,7 @@ def locate(
     initial: str | ArrayLike | None = None,
     *,
     bounds: ArrayLike | None = None,
+    mask: ArrayLike | None = None,
     full_output: bool = False,
     **options: Any,
 ) -> np.ndarray | LocateResult:
@@ -77,7 +80,12 @@ def locate(
         Anchor coordinates, ``n_anchors ≥ 3``.
     ranges : (..., n_anchors) array [m]
         Measured ranges with any leading batch shape, e.g. ``(n_tags, n_repeats, n_anchors)``.
-        NaN marks a missing range: that solve returns ``converged = False``.
+        NaN marks a missing range: that anchor is masked out of that problem (its residual is
+        skipped inside the compiled kernels, and the start is computed without it), so the
+        answer is the one with that anchor deleted. A problem left with fewer usable ranges than
+        the solve needs (4 in 3-D; 3 when ``bounds`` pin a coordinate, a planar solve) is
+        unlocalizable: position NaN, ``converged`` False, cost NaN (counted in
+        ``LocateResult.n_unlocalizable``).
     solver : str or callable
         ``"levenberg-marquardt"`` (default), ``"gauss-newton"``, ``"nelder-mead"``, a plug-in
         ``"package.module:function"`` or a callable (see ``resolve_solver``).
@@ -89,6 +97,9 @@ def locate(
         Domain box (min corner, max corner). When given the search stays inside it (Nelder–Mead
         clips trial points like scipy, the least-squares solvers shorten or project steps) and
         coplanar anchors put the linear start on the box's side of their plane.
+    mask : (..., n_anchors) bool array, optional
+        True where an anchor's range is usable; broadcast against ``ranges``. ``False`` is the
+        same as a NaN range there.
     full_output : bool
         Return a ``LocateResult`` with diagnostics instead of just the positions.
     **options
@@ -109,6 +120,16 @@ def locate(
     """
     anchors = as_anchor_positions(anchor_positions)
     values = as_ranges(ranges, anchors.shape[0])
+    if mask is not None:
+        usable = np.asarray(mask)
+        if usable.dtype != np.bool_:
+            raise ValueError(f"mask must be a boolean array, got dtype {usable.dtype}")
+        try:
+            values = np.where(usable, values, np.nan)
+        except ValueError:
+            raise ValueError(f"mask of shape {usable.shape} does not broadcast against ranges {values.shape}") from None
+        if values.shape[-1] != anchors.shape[0]:
+            raise ValueError(f"mask of shape {usable.shape} does not broadcast against ranges {np.shape(ranges)}")
     batch_shape = values.shape[:-1]
     box = as_bounds(bounds)
     solve = resolve_solver(solver)

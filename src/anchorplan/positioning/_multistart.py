@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from anchorplan.positioning._mask import by_usable_pattern
 from anchorplan.positioning._result import LocateResult
 from anchorplan.positioning._start import anchor_plane
 
@@ -68,6 +69,7 @@ def keep_lower_cost(first: LocateResult, second: LocateResult) -> LocateResult:
         converged=np.where(take_second, second.converged, first.converged),
         iterations=np.where((first.iterations < 0) | (second.iterations < 0), -1, first.iterations + second.iterations),
         cost=np.where(take_second, second.cost, first.cost),
+        unlocalizable=first.unlocalizable,
     )
 
 
@@ -100,7 +102,13 @@ def mirror_multistart(
         Flat ``(M,)`` result; iterations count both runs.
     """
     first = solver(anchor_positions, ranges, initial, bounds, **options)
-    restart = mirror_across_anchor_plane(anchor_positions, first.positions, bounds)
+    # Each problem is mirrored across the plane of its usable anchors (NaN ranges mask anchors).
+    restart = by_usable_pattern(
+        np.asarray(anchor_positions, dtype=np.float64),
+        np.asarray(ranges, dtype=np.float64),
+        lambda anchors, _, positions: mirror_across_anchor_plane(anchors, positions, bounds),
+        first.positions,
+    )
     # A NaN first answer (NaN ranges) gives a NaN restart; keep the original start there.
     restart = np.where(np.isfinite(restart), restart, initial)
     second = solver(anchor_positions, ranges, restart, bounds, **options)

@@ -6,7 +6,8 @@ expansion χ = 2, contraction ψ = 0.5, shrink σ = 0.5), branch order and stric
 comparisons, function-evaluation budget (an evaluation past ``maxfev`` aborts the iteration
 exactly as scipy's ``_MaxFuncCallError`` does), bound handling (clip the start, reflect the
 simplex into the box, clip every trial point) and success flag. The objective is
-``point_cost`` (anchors summed in index order).
+``point_cost`` (anchors summed in index order; a NaN range masks its anchor, so a masked
+problem is searched exactly as the problem with those anchors deleted).
 
 Ties: scipy sorts the simplex with ``numpy.argsort`` (default kind), whose order of equal or
 NaN values depends on numpy's sorting network for the CPU. ``argsort_table()`` records, on first use,
@@ -35,7 +36,8 @@ from numba import njit, prange
 from anchorplan._errors import UnknownNameError
 from anchorplan.positioning._cost import point_cost
 from anchorplan.positioning._multistart import mirror_multistart
-from anchorplan.positioning._result import LocateResult
+from anchorplan.positioning._result import LocateResult, mark_unlocalizable
+from anchorplan.positioning._mask import unlocalizable_mask
 from anchorplan.positioning._validate import as_flat_problems
 
 N_VERTICES = 4
@@ -350,12 +352,14 @@ def _nelder_mead_kernel(
     zdelt,
     fminsearch,
     table,
+    skip,
     positions,
     converged,
     iterations,
     evaluations,
     costs,
 ):
+    """One simplex search per problem (``_solve_one``); ``skip[i]`` (unlocalizable) are left to the caller."""
     n_problems = ranges.shape[0]
     n_chunks = (n_problems + CHUNK - 1) // CHUNK
     for chunk in prange(n_chunks):
@@ -365,6 +369,9 @@ def _nelder_mead_kernel(
         scratch_f = np.empty(N_VERTICES)
         point = np.empty(3)
         for i in range(chunk * CHUNK, min(n_problems, (chunk + 1) * CHUNK)):
+            if skip[i]:
+                evaluations[i] = 0
+                continue
             cost, count, nfev, success = _solve_one(
                 anchors,
                 ranges[i],
@@ -498,6 +505,7 @@ def nelder_mead_with_evaluations(
     costs = np.empty(n_problems)
     has_bounds = bounds is not None
     box = bounds if has_bounds else np.zeros((2, 3))
+    skip = unlocalizable_mask(ranges, bounds)
     _nelder_mead_kernel(
         anchors,
         ranges,
@@ -513,10 +521,11 @@ def nelder_mead_with_evaluations(
         float(zero_step),
         variant == "fminsearch",
         argsort_table(),
+        skip,
         positions,
         converged,
         iterations,
         evaluations,
         costs,
     )
-    return LocateResult(positions, converged, iterations, costs), evaluations
+    return mark_unlocalizable(LocateResult(positions, converged, iterations, costs), skip), evaluations

@@ -12,7 +12,8 @@ import numpy as np
 
 from anchorplan._errors import InputError
 from anchorplan.positioning._cost import range_cost
-from anchorplan.positioning._result import LocateResult
+from anchorplan.positioning._result import LocateResult, mark_unlocalizable
+from anchorplan.positioning._mask import unlocalizable_mask
 
 Solver = Callable[..., LocateResult]
 
@@ -128,6 +129,8 @@ def wrap_plugin(function: Callable[..., Any], label: str) -> Solver:
                                               f"TypeError: {error}") from None
         except Exception as error:  # the plug-in's own failure, reported as such
             raise InputError("solver", label, f"plug-in failed: {type(error).__name__}: {error}") from None
-        return normalise_output(output, anchor_positions, ranges, label)
+        result = normalise_output(output, anchor_positions, ranges, label)
+        # The mask rule holds whoever solves: too few usable ranges is a failed localization.
+        return mark_unlocalizable(result, unlocalizable_mask(np.asarray(ranges, dtype=np.float64), bounds))
 
     return solver

@@ -7,6 +7,11 @@ leaves the linear system ``−2 C q = r² − ‖c‖² − mean(r² − ‖c‖
 the pseudo-inverse ``C⁺`` annihilates the mean terms, so the whole batch is one matrix
 product ``q = −½ (r² − ‖c‖²) C⁺ᵀ`` with ``C⁺`` computed once from the anchors (evaluated
 row by row in a compiled loop, so a start does not depend on the batch it came in).
+
+A NaN range masks its anchor: a problem's linear and centroid starts are computed from its
+usable anchors only, exactly as if the masked ones were deleted. Problems are grouped by their
+pattern of usable anchors (``numpy.unique`` on the mask rows) and each pattern is one batched
+call, so the work is one call per distinct pattern (at most ``2^K``), never one per problem.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ from numba import njit, prange
 from numpy.typing import ArrayLike
 
 from anchorplan._errors import UnknownNameError
+from anchorplan.positioning._mask import by_usable_pattern
 from anchorplan.positioning._validate import as_anchor_positions, as_bounds, as_ranges
 
 START_METHODS: tuple[str, ...] = ("linear", "centroid", "origin", "nearest-anchor")
@@ -194,13 +200,14 @@ def initial_positions(
         Measured ranges, any leading batch shape.
     method : {"linear", "centroid", "origin", "nearest-anchor"}
         ``"linear"`` (default for every solver): linear least-squares trilateration, one
-        matrix product for the whole batch. When the anchors are coplanar (``flatness ≤
+        matrix product for the whole batch (per pattern of usable anchors where ranges are NaN). When the anchors are coplanar (``flatness ≤
         rank_tolerance``) it is solved in the plane and the normal component is set to
         ``sqrt(max(mean(r²) − mean‖c‖² − ‖q_plane‖², 0))``, on the side of the plane that holds
         the centre of ``bounds``, or without bounds the side holding the coordinate origin (if the
         origin is in the plane: the side the normal's largest component points to, e.g. above
         floor anchors). Collinear anchors are handled the same way across the line.
-        ``"centroid"``: the anchors' centroid, a common start for MATLAB's ``fminsearch``.
+        ``"centroid"``: the centroid of the problem's usable anchors (all anchors without NaN
+        ranges), a common start for MATLAB's ``fminsearch``.
         ``"origin"``: the coordinate origin (``x0 = zeros(3, 1)``), whose zero coordinates
         give Nelder–Mead its small ``zero_step`` simplex. ``"nearest-anchor"``: the anchor
         with the shortest measured range (the first such anchor on a tie; the first anchor
@@ -215,16 +222,16 @@ def initial_positions(
     Returns
     -------
     (..., 3) float64 array [m]
-        One start per problem (NaN where a range is NaN, for ``"linear"``).
+        One start per problem (NaN for ``"linear"`` and ``"centroid"`` where every range is NaN).
     """
     anchors = as_anchor_positions(anchor_positions)
     values = as_ranges(ranges, anchors.shape[0])
     box = as_bounds(bounds)
     flat = values.reshape(-1, anchors.shape[0])
     if method == "linear":
-        start = _linear_start(anchors, flat, box, rank_tolerance)
+        start = by_usable_pattern(anchors, flat, lambda a, r: _linear_start(a, r, box, rank_tolerance))
     elif method == "centroid":
-        start = np.broadcast_to(anchors.mean(axis=0), flat.shape[:1] + (3,)).copy()
+        start = by_usable_pattern(anchors, flat, lambda a, r: np.broadcast_to(a.mean(axis=0), r.shape[:1] + (3,)).copy())
     elif method == "origin":
         start = np.zeros(flat.shape[:1] + (3,))
     elif method == "nearest-anchor":

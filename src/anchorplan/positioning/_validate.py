@@ -30,8 +30,8 @@ def as_anchor_positions(anchor_positions: ArrayLike) -> np.ndarray:
 def as_ranges(ranges: ArrayLike, n_anchors: int) -> np.ndarray:
     """Return ranges as a float64 array ``(..., n_anchors)`` [m], or raise ``ValueError``.
 
-    NaN is accepted (a missing measurement: that solve comes back not converged with
-    NaN cost); ±inf is refused.
+    NaN is accepted (a missing measurement: that anchor is masked out of that problem's
+    solve); ±inf is refused.
     """
     values = np.asarray(ranges, dtype=np.float64)
     if values.ndim < 1 or values.shape[-1] != n_anchors:
