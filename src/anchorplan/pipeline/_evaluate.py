@@ -18,6 +18,7 @@ from typing import Callable
 import numpy as np
 
 from anchorplan.environment import PathEffects
+from anchorplan.positioning._mask import MIN_USABLE_3D
 from anchorplan.pipeline._fusion import Fused, FusionFunction, SolveFunction
 from anchorplan.ranging import ideal_ranges, ranges_through_walls, tag_keys
 
@@ -107,6 +108,10 @@ def evaluate_group(
             if effects is None:
                 effects = PathEffects.none(*ideal.shape)
             ranges = ranges_through_walls(ideal, device, n_repeats, keys, bias_mode, effects, perturb, stand_ins)
+            # a tag with fewer usable anchors than a 3-D solve needs is a failed localization
+            # whatever its ranges: no solver is asked to try
+            unlocalizable = (~np.isnan(ranges).any(axis=1)).sum(axis=1) < MIN_USABLE_3D
+            ranges[unlocalizable] = np.nan
         done = 0
         for evaluator in evaluators:
             fused: Fused = evaluator.fuse(anchor_positions, ranges, evaluator.solve)
