@@ -65,4 +65,5 @@ devices:
     source: decawave-trek1000 preset (see its source); max_range and link_margin illustrative for DW1000 indoor links.
 simulation:
   repeats: [20]
+  bounded: true
 seed: 20261215
