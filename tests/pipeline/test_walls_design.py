@@ -117,3 +117,12 @@ def test_bad_environment_inputs_name_their_field(change, field):
         validate_model(ap.Scenario, data)
     assert caught.value.field == field
     assert "\n" not in caught.value.message
+
+
+def test_the_written_scenario_of_a_site_reloads_to_the_same_site():
+    scenario = _scenario([WALL])
+    dumped = scenario.model_dump(mode="json")
+    assert "domain" not in dumped and "tag_region" not in dumped and "anchor_places" not in dumped
+    again = validate_model(ap.Scenario, dumped)
+    assert again.site == scenario.site
+    np.testing.assert_array_equal(again.environment.tag_points(), scenario.environment.tag_points())
