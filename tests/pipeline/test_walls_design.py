@@ -126,3 +126,9 @@ def test_the_written_scenario_of_a_site_reloads_to_the_same_site():
     again = validate_model(ap.Scenario, dumped)
     assert again.site == scenario.site
     np.testing.assert_array_equal(again.environment.tag_points(), scenario.environment.tag_points())
+
+
+def test_chunking_never_changes_results_through_walls():
+    scenario = _scenario([WALL], max_range=11.0)
+    whole, chunked = ap.design(scenario), ap.design(scenario, chunk_size=7)
+    np.testing.assert_array_equal(chunked.errors["error"].to_numpy(), whole.errors["error"].to_numpy())
