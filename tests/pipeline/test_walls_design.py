@@ -132,3 +132,11 @@ def test_chunking_never_changes_results_through_walls():
     scenario = _scenario([WALL], max_range=11.0)
     whole, chunked = ap.design(scenario), ap.design(scenario, chunk_size=7)
     np.testing.assert_array_equal(chunked.errors["error"].to_numpy(), whole.errors["error"].to_numpy())
+
+
+def test_the_paper_configurations_refuse_a_site_by_field():
+    data = copy.deepcopy(SCENARIO)
+    data["arrangements"] = [{"strategy": "configuration-1"}]
+    with pytest.raises(InputError) as caught:
+        ap.pipeline.anchor_layouts(ap.Scenario.model_validate(data))
+    assert caught.value.field == "arrangements[0].strategy"

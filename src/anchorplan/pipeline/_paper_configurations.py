@@ -90,6 +90,13 @@ def wall_points(domain: Domain, walls: Sequence[str], along: Sequence[float], he
     return points
 
 
+def _check_box(domain: object, strategy: str) -> None:
+    # the paper's layouts are defined on the faces of a box room; a floor plan has no such faces
+    if not isinstance(domain, Domain):
+        raise InputError("strategy", strategy, "places anchors on the faces of a box domain; a site has none "
+                         "(use even-fill, explicit or optimized)")
+
+
 def _check_count(n_anchors: int, strategy: str) -> None:
     if not FEWEST_ANCHORS <= n_anchors <= MOST_ANCHORS:
         raise InputError("options", n_anchors,
@@ -136,6 +143,7 @@ def configuration_1(n_anchors: int, candidates: Candidates, domain: Domain,
     -------
     (n_anchors, 3) array [m]
     """
+    _check_box(domain, "configuration-1")
     _check_count(n_anchors, "configuration-1")
     low, high = domain.minimum[2], domain.maximum[2]
     levels = _heights(heights, (low + 0.25 * (high - low), low + 0.75 * (high - low)), domain,
@@ -179,6 +187,7 @@ def configuration_2(n_anchors: int, candidates: Candidates, domain: Domain,
     -------
     (n_anchors, 3) array [m]
     """
+    _check_box(domain, "configuration-2")
     _check_count(n_anchors, "configuration-2")
     low, high = domain.minimum[2], domain.maximum[2]
     quarter, three_quarters = low + 0.25 * (high - low), low + 0.75 * (high - low)
