@@ -81,14 +81,17 @@ def physical_memory() -> float:
 
 def _tag_point_count(scenario: Scenario) -> tuple[float, str]:
     """Tag points [-] and the field that sets them."""
+    if scenario.site is not None:
+        return float(len(scenario.environment.tag_points())), "site.tag_regions"
     region = scenario.tag_region
     if region.points is not None:
         return float(len(region.points)), "tag_region.points"
     if region.counts is not None:
         return math.prod(float(c) if c < 1e300 else math.inf for c in region.counts), "tag_region.counts"
     if region.spacing is not None:
-        low = region.minimum if region.minimum is not None else scenario.domain.minimum
-        high = region.maximum if region.maximum is not None else scenario.domain.maximum
+        bounds = scenario.environment.bounds
+        low = region.minimum if region.minimum is not None else bounds[0]
+        high = region.maximum if region.maximum is not None else bounds[1]
         with_inf = spacing_counts(low, high, region.spacing, region.layout)
         return float(math.prod(float(c) for c in with_inf)), "tag_region.spacing"
     return 75.0, "tag_region"  # the default 5 × 5 × 3 grid
@@ -125,10 +128,12 @@ def planned_run(scenario: Scenario, chunk_size: int | None = None) -> RunSize:
     sim = scenario.simulation
     tags, _ = _tag_point_count(scenario)
     candidates = float(len(scenario.anchor_places.points))
-    for area in scenario.anchor_places.areas:
-        u, v = plane_grid_counts(area.plane, scenario.domain.minimum, scenario.domain.maximum,
+    for area in () if scenario.site is not None else scenario.anchor_places.areas:
+        u, v = plane_grid_counts(area.plane, *scenario.environment.bounds,
                                  dict(area.extent), area.counts, area.spacing)
         candidates += u * v
+    if scenario.site is not None:
+        candidates = float(len(scenario.environment.candidate_places()))
     counts = float(len(scenario.anchors.values))
     layouts = len(scenario.arrangements) * counts
     groups = layouts * len(scenario.devices) * len(sim.repeats)
@@ -159,8 +164,8 @@ def check_run_size(scenario: Scenario, chunk_size: int | None = None) -> RunSize
     if tags < MIN_TAG_POINTS:
         raise InputError(field, None, f"{tags:.0f} tag point{'s' if tags != 1 else ''}: F(ε_th) and its confidence "
                          f"limits from fewer than {MIN_TAG_POINTS} points say nothing; use at least {MIN_TAG_POINTS}")
-    for index, area in enumerate(scenario.anchor_places.areas):
-        u, v = plane_grid_counts(area.plane, scenario.domain.minimum, scenario.domain.maximum,
+    for index, area in enumerate(() if scenario.site is not None else scenario.anchor_places.areas):
+        u, v = plane_grid_counts(area.plane, *scenario.environment.bounds,
                                  dict(area.extent), area.counts, area.spacing)
         if u * v > MAX_CANDIDATES:
             which = "counts" if area.counts is not None else "spacing"
