@@ -187,6 +187,48 @@ def report_data(folder: ResultsFolder) -> dict[str, Any]:
         "mean_by": mean_by,
         "cdf_maps": cdf_maps,
         "paper": paper,
+        "heatmaps": heatmap_data(result, int(summary["recommendations"][0]["combination"])),
+    }
+
+
+def heatmap_data(result: DesignResult, recommended: int) -> dict[str, Any]:
+    """The heat maps over the plan (:func:`anchorplan.analysis.heatmaps`) as JSON-ready grids.
+
+    ``configurations``: one per map set (recommended first, then per arrangement) with its title
+    and anchors (x, y) [m]; ``quantities``: per quantity its label, colour scale and one grid
+    (x, y [m], z with None where there is no location; ``failed`` 1 where no tag height was
+    localized) per configuration; ``plan``: the
+    outline rings, walls, openings and obstacles (x, y) [m] to draw over them.
+    """
+    from anchorplan.frontends._heatmap_figures import plan_drawing, scale_limits
+
+    threshold = result.scenario.target.error_thresholds[0]
+    maps = analysis.heatmaps(result.errors, result.combinations, recommended, threshold)
+    configurations, seen, quantities = [], set(), {}
+    for heatmap in maps:
+        row = heatmap.configuration
+        key = (heatmap.recommended, str(row["arrangement"]))
+        if key not in seen:
+            seen.add(key)
+            anchors = result.anchors_of(str(row["arrangement"]), int(row["n_anchors"]), str(row["device"]), int(row["repeats"]))
+            which = "recommended" if heatmap.recommended else f"arrangement {row['arrangement']}"
+            configurations.append({"combination": int(row["combination"]), "anchors": _plain(anchors[:, :2]),
+                                   "title": f"{which}: {row['arrangement']}, N = {int(row['n_anchors'])}, {row['device']}"})
+        x, y, z = analysis.heatmap_grid(heatmap.data, heatmap.quantity)
+        present = np.isfinite(analysis.heatmap_grid(heatmap.data.assign(_present=1.0), "_present")[2])
+        failed = np.where(present & ~np.isfinite(z), 1.0, np.nan)
+        entry = quantities.setdefault(heatmap.quantity, {"quantity": heatmap.quantity, "label": heatmap.label, "grids": []})
+        entry["grids"].append({"x": _plain(x), "y": _plain(y), "z": _plain(z), "failed": _plain(failed)})
+    for quantity, limits in scale_limits(maps).items():
+        quantities[quantity]["limits"] = list(limits)
+    plan = plan_drawing(result.scenario)
+    return {
+        "threshold": threshold, "configurations": configurations, "quantities": list(quantities.values()),
+        "plan": {"outline": [_plain(ring) for ring in plan.outline],
+                 "walls": [{"points": _plain(points), "thickness": thickness, "material": material}
+                           for points, thickness, material in plan.walls],
+                 "openings": [_plain(segment) for segment in plan.openings],
+                 "obstacles": [{"points": _plain(points), "material": material} for points, material in plan.obstacles]},
     }
 
 

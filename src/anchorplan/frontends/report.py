@@ -132,7 +132,7 @@ def render_report(data: dict[str, Any]) -> str:
     return page_start(title, css) + f"""<p>{html.escape(meta['description'])}</p>
 <p class="meta">anchorplan {html.escape(meta['version'])} · seed {meta['seed']} · {meta['n_tags']} tag points ·
 {meta['n_combinations']} combinations · objective: {html.escape(meta['objective'])}</p>
-<nav><a href="#recommendation">recommendation</a> · <a href="#room">3-D view</a> · <a href="#curves">ECDF and F(N)</a> ·
+<nav><a href="#recommendation">recommendation</a> · <a href="#room">3-D view</a> · <a href="#heatmaps">heat maps</a> · <a href="#curves">ECDF and F(N)</a> ·
 <a href="#comparisons">comparisons</a> · <a href="#cdf-maps">CDF maps</a> · <a href="#table">combinations</a> ·
 <a href="#scenario">scenario</a></nav></header>
 <main>
@@ -144,6 +144,13 @@ def render_report(data: dict[str, Any]) -> str:
 <p id="room-caption" class="caption"></p>
 <div id="plot-3d" class="plot tall"></div>
 </section>
+<section id="heatmaps"><h2>Over the plan: error, F(ε<sub>th</sub>) and anchors per location</h2>
+<p class="caption">Each cell is a tag location (x, y), its tag heights pooled: mean and 95th-percentile error over
+the localized heights, F the share of heights within ε<sub>th</sub> (a failed localization counts against it);
+black cells: no height localized. Red triangles: the anchors.</p>
+<p id="heatmap-selector"></p>
+<p id="heatmap-caption" class="caption"></p>
+<div id="heatmap-plots"></div></section>
 <section id="curves"><h2>Empirical CDF of the error and F(ε<sub>th</sub>) against N</h2>
 <div id="curve-plots"></div></section>
 <section id="comparisons"><h2>Comparisons (paper Figs. 13–15): verdicts by E<sub>n</sub> and mean error ± U</h2>

@@ -286,8 +286,9 @@ def write_results(result: DesignResult, folder: str | Path, figures: bool = True
     ``summary.json`` (the recommendation per threshold and why), ``combinations.csv`` (one row
     per combination), ``errors.parquet`` (one row per combination × tag point), ``layouts.csv``
     (every anchor of every arrangement and N), ``placement_search.csv`` (with a searched
-    arrangement: every Monte-Carlo-confirmed finalist, screened against simulated) and the PNG
-    figures, and ``report.html`` (:func:`anchorplan.frontends.report.write_report`, built from
+    arrangement: every Monte-Carlo-confirmed finalist, screened against simulated), the heat
+    maps over the plan (``heatmap_*.csv``, with figures ``heatmap_*.png`` and ``site_plan.png``:
+    :func:`anchorplan.frontends._heatmap_figures.write_heatmaps`) and the PNG figures, and ``report.html`` (:func:`anchorplan.frontends.report.write_report`, built from
     the files just written, so ``anchorplan report`` rebuilds the same file).
 
     Parameters
@@ -312,7 +313,10 @@ def write_results(result: DesignResult, folder: str | Path, figures: bool = True
             result.placement_search.to_csv(staging / "placement_search.csv", index=False)
         from anchorplan.frontends.comparisons import write_comparisons
 
-        tasks = [lambda: write_comparisons(result, staging, figures=figures)]
+        from anchorplan.frontends._heatmap_figures import write_heatmaps
+
+        tasks = [lambda: write_comparisons(result, staging, figures=figures),
+                 lambda: write_heatmaps(result, staging, figures=figures)]
         if figures:  # matplotlib is imported only here: a run without figures never loads it
             from anchorplan.frontends.figures import save_design_figures
 

@@ -99,6 +99,62 @@
   }
   drawRoom();
 
+  // --- heat maps over the plan -----------------------------------------------------------------
+  const H = D.heatmaps;
+  const heatmapPlots = document.getElementById("heatmap-plots");
+  function planTraces() {
+    const traces = [];
+    const ring = (points, name, color, width) => ({ type: "scatter", mode: "lines", x: points.map((p) => p[0]),
+      y: points.map((p) => p[1]), line: { color, width }, hoverinfo: "skip", name, showlegend: false });
+    H.plan.outline.forEach((points) => traces.push(ring(points, "outline", "black", 2)));
+    const materials = [...new Set([...H.plan.walls, ...H.plan.obstacles].map((w) => w.material))];
+    const colour = (m) => COLOURS[materials.indexOf(m) % COLOURS.length];
+    H.plan.walls.forEach((w) => traces.push(ring(w.points, w.material, colour(w.material), Math.max(1.5, 20 * w.thickness))));
+    H.plan.openings.forEach((o) => traces.push(ring(o, "opening", "white", 3)));
+    H.plan.obstacles.forEach((o) => traces.push({ ...ring([...o.points, o.points[0]], o.material, colour(o.material), 1),
+      fill: "toself", fillcolor: colour(o.material), opacity: 0.5 }));
+    return traces;
+  }
+  let heatmapChoice = 0;
+  function drawHeatmaps() {
+    const conf = H.configurations[heatmapChoice];
+    document.getElementById("heatmap-caption").textContent = `combination ${conf.combination}, ${conf.title}`;
+    H.quantities.forEach((q, i) => {
+      const grid = q.grids[heatmapChoice];
+      const isError = q.quantity.endsWith("_error");
+      const cell = {
+        type: "heatmap", x: grid.x, y: grid.y, z: grid.z, zmin: q.limits[0], zmax: q.limits[1], colorscale: "Viridis",
+        reversescale: isError, colorbar: { title: { text: q.label } }, name: q.label,
+        hovertemplate: `(%{x:.2f}, %{y:.2f}) m: ${q.label.replace(/ \[.*\]$/, "")} = %{z:.3f}<extra></extra>` };
+      const anchors = { type: "scatter", mode: "markers+text", name: "anchors", x: conf.anchors.map((p) => p[0]),
+        y: conf.anchors.map((p) => p[1]), text: conf.anchors.map((_, k) => "A" + (k + 1)), textposition: "top right",
+        marker: { symbol: "triangle-up", size: 11, color: "#d62728", line: { color: "white", width: 1 } },
+        hovertemplate: "%{text}: (%{x:.3f}, %{y:.3f}) m<extra></extra>" };
+      const div = document.getElementById("plot-heatmap-" + i) || newPlot(heatmapPlots, "plot-heatmap-" + i, "half");
+      const failed = { type: "heatmap", x: grid.x, y: grid.y, z: grid.failed, zmin: 0, zmax: 1, showscale: false,
+        colorscale: [[0, "black"], [1, "black"]], hovertemplate: "(%{x:.2f}, %{y:.2f}) m: no height localized<extra></extra>" };
+      Plotly.react(div, [failed, cell, ...planTraces(), anchors], {
+        title: { text: q.label }, margin: { t: 40 }, showlegend: false,
+        xaxis: { title: { text: "x [m]" }, constrain: "domain" }, yaxis: { title: { text: "y [m]" }, scaleanchor: "x" } }, config);
+    });
+  }
+  if (H.configurations.length > 1) {
+    const wrap = document.createElement("label");
+    wrap.textContent = "maps of ";
+    const select = document.createElement("select");
+    select.id = "select-heatmap";
+    H.configurations.forEach((c, k) => {
+      const option = document.createElement("option");
+      option.value = String(k);
+      option.textContent = c.title;
+      select.appendChild(option);
+    });
+    select.addEventListener("change", () => { heatmapChoice = Number(select.value); drawHeatmaps(); });
+    wrap.appendChild(select);
+    document.getElementById("heatmap-selector").appendChild(wrap);
+  }
+  drawHeatmaps();
+
   // --- ECDF curves and F against N -------------------------------------------------------------
   const curves = document.getElementById("curve-plots");
   const others = meta.varying.filter((c) => c !== "device");

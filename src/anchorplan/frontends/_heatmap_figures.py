@@ -1,0 +1,293 @@
+"""Seeing a site: heat maps over the plan and the plan view (matplotlib, Agg), and their files.
+
+:func:`write_heatmaps` puts into a results folder, for every map of
+:func:`anchorplan.analysis.heatmaps`, ``heatmap_<quantity>[_<arrangement>].csv`` (the table the
+figure draws) and, with figures, ``heatmap_<quantity>[_<arrangement>].png`` and
+``site_plan.png``. The plan (outline, walls by material, openings, obstacles) comes from
+:func:`plan_drawing`: the box's outline for a box scenario. matplotlib is imported only when a
+figure is drawn, so a run with ``--no-figures`` never loads it.
+"""
+
+from __future__ import annotations
+
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from anchorplan.analysis import heatmap_grid, heatmaps
+from anchorplan.analysis._heatmaps import HeatMap
+from anchorplan.pipeline._result import DesignResult
+
+DPI = 150
+
+#: Colour of a location where no tag height was localized (a black zone).
+FAILED_COLOUR = "black"
+
+
+@dataclass(frozen=True)
+class PlanDrawing:
+    """What a plan view draws, in plan coordinates [m].
+
+    Attributes
+    ----------
+    outline : tuple of (n, 2) arrays [m]
+        Closed rings: the outer boundary first, then holes.
+    walls : tuple of ((n, 2) array [m], thickness [m], material name)
+        Interior walls as polylines.
+    openings : tuple of (2, 2) arrays [m]
+        Doors and windows: the stretch of wall left open.
+    obstacles : tuple of ((n, 2) array [m], material name)
+        Footprints of racks, machines, pillars.
+    """
+
+    outline: tuple[np.ndarray, ...]
+    walls: tuple[tuple[np.ndarray, float, str], ...] = field(default=())
+    openings: tuple[np.ndarray, ...] = field(default=())
+    obstacles: tuple[tuple[np.ndarray, str], ...] = field(default=())
+
+
+def plan_drawing(scenario: Any) -> PlanDrawing:
+    """The plan of a scenario: for a box, its rectangle (x, y) [m]."""
+    low, high = scenario.domain.minimum, scenario.domain.maximum
+    ring = np.array([[low[0], low[1]], [high[0], low[1]], [high[0], high[1]], [low[0], high[1]], [low[0], low[1]]])
+    return PlanDrawing(outline=(ring,))
+
+
+def candidate_places(scenario: Any) -> np.ndarray:
+    """Every candidate anchor place (n, 3) [m] of a scenario."""
+    from anchorplan.pipeline._strategies import build_candidates
+
+    return build_candidates(scenario.anchor_places, scenario.domain).positions
+
+
+# --- drawing ---------------------------------------------------------------------------------
+
+
+def _edges(centres: np.ndarray) -> np.ndarray:
+    """Cell edges [m] around sorted cell centres: midway between neighbours, half a step beyond the ends."""
+    if len(centres) == 1:
+        return np.array([centres[0] - 0.5, centres[0] + 0.5])
+    middle = 0.5 * (centres[1:] + centres[:-1])
+    return np.concatenate([[2 * centres[0] - middle[0]], middle, [2 * centres[-1] - middle[-1]]])
+
+
+def _material_colours(names: Sequence[str]) -> dict[str, Any]:
+    import matplotlib
+
+    palette = matplotlib.colormaps["tab10"].colors
+    return {name: palette[i % len(palette)] for i, name in enumerate(dict.fromkeys(names))}
+
+
+def draw_plan(ax: Any, plan: PlanDrawing) -> None:
+    """Outline in black, walls coloured by material (width ∝ thickness), openings white, obstacles hatched."""
+    from matplotlib.patches import Polygon
+
+    for ring in plan.outline:
+        ax.plot(ring[:, 0], ring[:, 1], color="black", linewidth=1.6, zorder=4)
+    colours = _material_colours([m for _, _, m in plan.walls] + [m for _, m in plan.obstacles])
+    for points, thickness, material in plan.walls:
+        ax.plot(points[:, 0], points[:, 1], color=colours[material], linewidth=max(1.0, 8 * thickness),
+                solid_capstyle="butt", zorder=4)
+    for segment in plan.openings:
+        ax.plot(segment[:, 0], segment[:, 1], color="white", linewidth=2.0, zorder=5)
+    for footprint, material in plan.obstacles:
+        ax.add_patch(Polygon(footprint, closed=True, facecolor=colours[material], edgecolor="black", alpha=0.55,
+                             hatch="//", linewidth=0.6, zorder=4))
+
+
+def _material_legend(ax: Any, plan: PlanDrawing) -> bool:
+    """A legend of the plan's materials right of the axes; False (none) for a plan without walls or obstacles."""
+    from matplotlib.patches import Patch
+
+    colours = _material_colours([m for _, _, m in plan.walls] + [m for _, m in plan.obstacles])
+    if colours:
+        ax.legend(handles=[Patch(color=c, label=name) for name, c in colours.items()], fontsize=7,
+                  loc="upper left", bbox_to_anchor=(1.02, 1.0), title="material", title_fontsize=7)
+    return bool(colours)
+
+
+def _oriented(ring: np.ndarray, counter_clockwise: bool) -> np.ndarray:
+    """``ring`` turned to run counter-clockwise (the outer boundary) or clockwise (a hole), so holes clip out."""
+    x, y = ring[:, 0], ring[:, 1]
+    area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
+    return ring if (area > 0) == counter_clockwise else ring[::-1]
+
+
+def _clip_to_plan(ax: Any, plan: PlanDrawing, artists: Sequence[Any]) -> None:
+    """Clip ``artists`` to the plan's outline (holes cut out): a cell never shows outside the walls."""
+    from matplotlib.patches import PathPatch
+    from matplotlib.path import Path as MplPath
+
+    rings = [_oriented(np.asarray(ring, float), i == 0) for i, ring in enumerate(plan.outline)]
+    codes = np.concatenate([[MplPath.MOVETO] + [MplPath.LINETO] * (len(r) - 2) + [MplPath.CLOSEPOLY] for r in rings])
+    patch = PathPatch(MplPath(np.concatenate(rings), codes), transform=ax.transData, facecolor="none", edgecolor="none")
+    ax.add_patch(patch)
+    for artist in artists:
+        artist.set_clip_path(patch)
+
+
+def _draw_anchors(ax: Any, anchors: np.ndarray, numbered: bool = True) -> None:
+    ax.scatter(anchors[:, 0], anchors[:, 1], marker="^", s=46, color="tab:red", edgecolors="white", linewidths=0.6,
+               zorder=6, label="anchors")
+    if numbered:
+        for k, p in enumerate(anchors):
+            ax.annotate(f"A{k + 1}", (p[0], p[1]), fontsize=6, xytext=(3, 3), textcoords="offset points", zorder=7)
+
+
+#: Inches around the plan's axes: left (tick labels), bottom, top (a two-line title).
+_MARGINS = (0.75, 0.55, 0.7)
+
+
+def _plan_axes(plan: PlanDrawing, right: float, width: float = 5.2) -> tuple[Any, Any]:
+    """A figure with one equal-aspect axes spanning the plan (2 % margin), ``right`` inches free beside it.
+
+    The axes are sized to the plan's aspect, so nothing is resized at saving time: the figure
+    is drawn once (no tight bounding box, which draws twice).
+    """
+    from matplotlib.figure import Figure
+
+    points = np.concatenate(plan.outline)
+    low, high = points.min(axis=0), points.max(axis=0)
+    pad = 0.02 * np.max(high - low)
+    low, high = low - pad, high + pad
+    aspect = (high[1] - low[1]) / (high[0] - low[0])
+    height = float(np.clip(width * aspect, 2.0, 8.0))
+    width = height / aspect
+    left, bottom, top = _MARGINS
+    inches = (left + width + right, bottom + height + top)
+    fig = Figure(figsize=inches)
+    ax = fig.add_axes((left / inches[0], bottom / inches[1], width / inches[0], height / inches[1]))
+    ax.set_xlim(low[0], high[0])
+    ax.set_ylim(low[1], high[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]", fontsize=8)
+    ax.set_ylabel("y [m]", fontsize=8)
+    ax.tick_params(labelsize=7)
+    return fig, ax
+
+
+def plot_heatmap(heatmap: HeatMap, plan: PlanDrawing, anchors: np.ndarray, title: str,
+                 limits: tuple[float, float] | None = None) -> Any:
+    """One quantity over the plan, cells at the tag locations, the plan and the anchors on top.
+
+    Cells are centred on the locations and clipped to the outline. Locations where no tag
+    height was localized (the quantity is NaN there) are black; cells with no location stay
+    blank. ``limits`` (low, high) fixes the colour scale, so the maps of one quantity compare
+    across arrangements. Errors: yellow is small; F and anchor counts: yellow is large.
+    """
+    from matplotlib.colors import ListedColormap
+
+    x, y, values = heatmap_grid(heatmap.data, heatmap.quantity)
+    present = np.isfinite(heatmap_grid(heatmap.data.assign(_present=1.0), "_present")[2])
+    fig, ax = _plan_axes(plan, right=1.1)
+    edges_x, edges_y = _edges(x), _edges(y)
+    failed = present & ~np.isfinite(values)
+    meshes = []
+    if failed.any():
+        meshes.append(ax.pcolormesh(edges_x, edges_y, np.where(failed, 1.0, np.nan), cmap=ListedColormap([FAILED_COLOUR]),
+                                    zorder=1))
+    finite = values[np.isfinite(values)]
+    low, high = limits if limits is not None else ((finite.min(), finite.max()) if finite.size else (0.0, 1.0))
+    mesh = ax.pcolormesh(edges_x, edges_y, np.ma.masked_invalid(values),
+                         cmap="viridis_r" if heatmap.quantity.endswith("_error") else "viridis",
+                         vmin=low, vmax=high if high > low else low + 1e-9, zorder=2)
+    meshes.append(mesh)
+    _clip_to_plan(ax, plan, meshes)
+    box = ax.get_position()
+    bar = fig.colorbar(mesh, cax=fig.add_axes((box.x1 + 0.15 / fig.get_figwidth(), box.y0,
+                                               0.18 / fig.get_figwidth(), box.height)))
+    bar.set_label(heatmap.label, fontsize=8)
+    bar.ax.tick_params(labelsize=7)
+    draw_plan(ax, plan)
+    _draw_anchors(ax, anchors)
+    heights = int(heatmap.data["n_heights"].max())
+    note = f"{heights} tag heights pooled per location" if heights > 1 else "one tag height"
+    ax.set_title(f"{title}\n{note}" + ("; black: no height localized" if failed.any() else ""), fontsize=8)
+    return fig
+
+
+def plot_site_plan(plan: PlanDrawing, candidates: np.ndarray, anchors: np.ndarray, tags: np.ndarray, title: str) -> Any:
+    """Plan view: outline, walls by material, openings, obstacles, candidate places, chosen anchors, tag points."""
+    fig, ax = _plan_axes(plan, right=1.8)
+    ax.scatter(tags[:, 0], tags[:, 1], s=4, color="tab:blue", alpha=0.35, label="tag points", zorder=2)
+    if len(candidates):
+        ax.scatter(candidates[:, 0], candidates[:, 1], s=9, marker="s", facecolors="none", edgecolors="0.45",
+                   linewidths=0.6, label="candidate places", zorder=3)
+    draw_plan(ax, plan)
+    _draw_anchors(ax, anchors)
+    ax.set_title(title, fontsize=8)
+    points = ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(1.02, 0.0))
+    if _material_legend(ax, plan):
+        ax.add_artist(points)  # a second legend replaces the first unless it is kept as an artist
+    return fig
+
+
+# --- writing ---------------------------------------------------------------------------------
+
+
+def configuration_title(result: DesignResult, heatmap: HeatMap, recommended: int) -> str:
+    """``<scenario>: <quantity>, <arrangement>, N = <n>, <device>``, marked when it is the ``recommended`` combination."""
+    row = heatmap.configuration
+    which = " (recommended)" if int(row["combination"]) == recommended else ""
+    return (f"{result.scenario.name}: {heatmap.label.rsplit(' [', 1)[0]}, {row['arrangement']}, "
+            f"N = {int(row['n_anchors'])}, {row['device']}{which}")
+
+
+def scale_limits(maps: Sequence[HeatMap]) -> dict[str, tuple[float, float]]:
+    """One colour scale per quantity over all its maps: errors from 0, F over [0, 1], counts from 0."""
+    limits = {}
+    for quantity in dict.fromkeys(m.quantity for m in maps):
+        values = np.concatenate([m.data[quantity].to_numpy(float) for m in maps if m.quantity == quantity])
+        top = float(np.nanmax(values)) if np.isfinite(values).any() else 1.0
+        limits[quantity] = (0.0, 1.0) if quantity.startswith("F_") else (0.0, max(top, 1e-9))
+    return limits
+
+
+def write_heatmaps(result: DesignResult, folder: str | Path, figures: bool = True) -> list[Path]:
+    """Write every heat map's CSV, and with ``figures`` its PNG and ``site_plan.png``, into ``folder``.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    folder = Path(folder)
+    threshold = result.scenario.target.error_thresholds[0]
+    best = result.best
+    maps = heatmaps(result.errors, result.combinations, best.combination, threshold)
+    written = []
+    for heatmap in maps:
+        path = folder / f"{heatmap.name}.csv"
+        heatmap.data.to_csv(path, index=False)
+        written.append(path)
+    if not figures:
+        return written
+    plan = plan_drawing(result.scenario)
+    limits = scale_limits(maps)
+    drawn: dict[tuple[int, str], Path] = {}
+    for heatmap in maps:
+        row = heatmap.configuration
+        path = folder / f"{heatmap.name}.png"
+        key = (int(row["combination"]), heatmap.quantity)
+        if key in drawn:  # the recommended combination's map again, under its arrangement's name
+            shutil.copyfile(drawn[key], path)
+        else:
+            anchors = result.anchors_of(str(row["arrangement"]), int(row["n_anchors"]), str(row["device"]),
+                                        int(row["repeats"]))
+            title = configuration_title(result, heatmap, best.combination)
+            drawn[key] = _save(plot_heatmap(heatmap, plan, anchors, title, limits[heatmap.quantity]), path)
+        written.append(path)
+    title = (f"{result.scenario.name}: plan, recommended anchors ({best.arrangement}, N = {best.n_anchors}, "
+             f"{best.device})")
+    fig = plot_site_plan(plan, candidate_places(result.scenario), np.asarray(best.anchor_positions), result.tag_positions, title)
+    written.append(_save(fig, folder / "site_plan.png"))
+    return written
+
+
+def _save(fig: Any, path: Path) -> Path:
+    fig.savefig(path, dpi=DPI)
+    return path
+
