@@ -83,7 +83,8 @@ def test_expected_number_of_plots(opened, folder):
     by_device = pd.read_csv(comparisons / "mean-error_by-device.csv")["arrangement"].nunique()  # a panel per arrangement
     cdf = pd.read_csv(comparisons / "cdf-maps.csv")[["arrangement", "device"]].drop_duplicates().shape[0]
     thresholds = 1  # small-office: one error threshold, one F-against-N plot
-    expected = 1 + 1 + thresholds + maps + means + by_device + cdf  # 3-D view, ECDF, ...
+    heatmaps = len({pd.read_csv(path).columns[-1] for path in folder.glob("heatmap_*.csv")})  # a plot per quantity
+    expected = 1 + 1 + thresholds + maps + means + by_device + cdf + heatmaps  # 3-D view, ECDF, ...
     assert page.locator(".js-plotly-plot").count() == expected
 
 
@@ -112,6 +113,20 @@ def test_changing_n_changes_the_anchors_drawn(opened, folder):
     np.testing.assert_array_equal(np.array(after), expected)
     page.select_option("#select-n_anchors", str(len(before)))
     assert anchors_drawn(page) == before
+
+
+def test_heat_map_selector_shows_each_arrangements_map(opened, folder):
+    from anchorplan.analysis import heatmap_grid
+
+    page, _ = opened
+    arrangements = list(dict.fromkeys(pd.read_csv(folder / "combinations.csv")["arrangement"]))
+    assert page.locator("#select-heatmap option").count() == 1 + len(arrangements)
+    drawn = "() => document.getElementById('plot-heatmap-0').data.find(d => d.name === 'mean error [m]').z"
+    for k, name in enumerate(["", *(f"_{a}" for a in arrangements)]):
+        page.select_option("#select-heatmap", str(k))
+        csv = pd.read_csv(folder / f"heatmap_mean-error{name}.csv")
+        np.testing.assert_array_equal(np.array(page.evaluate(drawn), float), heatmap_grid(csv, "mean_error")[2])
+    page.select_option("#select-heatmap", "0")
 
 
 def shown_column(page, name):

@@ -1,0 +1,104 @@
+"""Heat maps and the plan view in a results folder: written, each CSV the table its figure draws."""
+
+import json
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+from matplotlib.collections import QuadMesh
+
+import anchorplan as ap
+from anchorplan import analysis
+from anchorplan.frontends._heatmap_figures import plan_drawing, plot_heatmap, write_heatmaps
+
+#: Two arrangements × N = 4..5 × two devices on a 3 × 3 × 2 tag grid.
+SMALL = {
+    "name": "heatmap-test",
+    "domain": {"size": [8.0, 6.0, 3.0]},
+    "tag_region": {"counts": [3, 3, 2]},
+    "arrangements": [{"strategy": "configuration-1"}, {"strategy": "configuration-2"}],
+    "anchors": {"minimum": 4, "maximum": 5},
+    "target": {"error_thresholds": [0.3]},
+    "devices": ["decawave-trek1000", "ubisense"],
+    "simulation": {"repeats": [5], "solvers": ["levenberg-marquardt"]},
+    "seed": 3,
+}
+
+
+def embedded_data(path):
+    """The JSON block of a report.html."""
+    block = re.search(r'<script type="application/json" id="report-data">(.*?)</script>',
+                      path.read_text(encoding="utf-8"), re.S).group(1)
+    return json.loads(block.replace("<\\/", "</"))
+
+
+@pytest.fixture(scope="module")
+def run():
+    return ap.design(ap.Scenario.model_validate(SMALL))
+
+
+@pytest.fixture(scope="module")
+def folder(run, tmp_path_factory):
+    return ap.write_results(run, tmp_path_factory.mktemp("heatmaps") / "out", figures=True)
+
+
+def expected_names(run):
+    """Quantities × (recommended, each arrangement at the recommended N and device), by hand."""
+    quantities = ["mean-error", "p95-error", "F-0.3m"]
+    arrangements = list(dict.fromkeys(run.combinations["arrangement"]))
+    return [f"heatmap_{q}" for q in quantities] + [f"heatmap_{q}_{a}" for a in arrangements for q in quantities]
+
+
+def test_every_heat_map_has_its_csv_and_png_and_the_plan_is_drawn(run, folder):
+    names = expected_names(run)
+    assert sorted(p.stem for p in folder.glob("heatmap_*.csv")) == sorted(names)
+    assert sorted(p.stem for p in folder.glob("heatmap_*.png")) == sorted(names)
+    assert (folder / "site_plan.png").stat().st_size > 10_000
+
+
+def test_csv_holds_the_per_location_numbers_of_errors_parquet(run, folder):
+    errors = pd.read_parquet(folder / "errors.parquet")
+    best = run.best
+    csv = pd.read_csv(folder / "heatmap_mean-error.csv")
+    assert set(csv["combination"]) == {best.combination} and len(csv) == 9  # a 3 × 3 grid of locations, 2 heights each
+    mine = errors[errors.combination == best.combination]
+    for row in csv.itertuples():
+        here = mine[(mine.x == row.x) & (mine.y == row.y)]["error"]
+        assert row.n_heights == len(here) == 2
+        assert row.mean_error == pytest.approx(here.mean(), rel=1e-12)
+    f = pd.read_csv(folder / "heatmap_F-0.3m.csv")
+    np.testing.assert_allclose((f["F_0.3"] * f["n_heights"]).sum() / f["n_heights"].sum(), best.fraction)
+
+
+def test_each_figure_draws_its_csv(run, folder):
+    plan = plan_drawing(run.scenario)
+    for heatmap in analysis.heatmaps(run.errors, run.combinations, run.best.combination, 0.3):
+        csv = pd.read_csv(folder / f"{heatmap.name}.csv")
+        pd.testing.assert_frame_equal(csv, heatmap.data, check_exact=False, rtol=1e-15)
+        fig = plot_heatmap(heatmap, plan, run.best.anchor_positions, heatmap.name)
+        drawn = [m for m in fig.axes[0].collections if isinstance(m, QuadMesh) and m.get_zorder() == 2][0]
+        np.testing.assert_array_equal(np.ma.filled(drawn.get_array(), np.nan).reshape(-1),
+                                      analysis.heatmap_grid(csv, heatmap.quantity)[2].reshape(-1))
+
+
+def test_without_figures_only_the_csv_files(run, tmp_path):
+    written = write_heatmaps(run, tmp_path, figures=False)
+    assert sorted(p.stem for p in written) == sorted(expected_names(run))
+    assert not list(tmp_path.glob("*.png"))
+
+
+def test_report_embeds_the_csv_grids(run, folder):
+    data = embedded_data(folder / "report.html")["heatmaps"]
+    assert [c["combination"] for c in data["configurations"]] == [
+        int(pd.read_csv(folder / f"{name}.csv")["combination"].iloc[0]) for name in expected_names(run)[::3]]
+    suffixes = [""] + [f"_{a}" for a in dict.fromkeys(run.combinations["arrangement"])]
+    for quantity in data["quantities"]:
+        stem = {"mean_error": "mean-error", "p95_error": "p95-error", "F_0.3": "F-0.3m"}[quantity["quantity"]]
+        for grid, suffix in zip(quantity["grids"], suffixes, strict=True):
+            csv = pd.read_csv(folder / f"heatmap_{stem}{suffix}.csv")
+            x, y, values = analysis.heatmap_grid(csv, quantity["quantity"])
+            assert grid["x"] == x.tolist() and grid["y"] == y.tolist()
+            np.testing.assert_array_equal(np.array(grid["z"], float), values)
+    outline = np.array(data["plan"]["outline"][0])
+    assert outline.min(axis=0).tolist() == [0.0, 0.0] and outline.max(axis=0).tolist() == [8.0, 6.0]
