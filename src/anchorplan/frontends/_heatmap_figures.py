@@ -41,26 +41,54 @@ class PlanDrawing:
         Doors and windows: the stretch of wall left open.
     obstacles : tuple of ((n, 2) array [m], material name)
         Footprints of racks, machines, pillars.
+    keep_out : tuple of (n, 2) arrays [m]
+        Zones where no anchor may be mounted.
     """
 
     outline: tuple[np.ndarray, ...]
     walls: tuple[tuple[np.ndarray, float, str], ...] = field(default=())
     openings: tuple[np.ndarray, ...] = field(default=())
     obstacles: tuple[tuple[np.ndarray, str], ...] = field(default=())
+    keep_out: tuple[np.ndarray, ...] = field(default=())
 
 
 def plan_drawing(scenario: Any) -> PlanDrawing:
-    """The plan of a scenario: for a box, its rectangle (x, y) [m]."""
+    """The plan of a scenario: a site's (:func:`site_drawing`), else the box's rectangle (x, y) [m]."""
+    environment = getattr(scenario, "environment", None)
+    if getattr(environment, "site", None) is not None:
+        return site_drawing(environment)
     low, high = scenario.domain.minimum, scenario.domain.maximum
     ring = np.array([[low[0], low[1]], [high[0], low[1]], [high[0], high[1]], [low[0], high[1]], [low[0], low[1]]])
     return PlanDrawing(outline=(ring,))
 
 
-def candidate_places(scenario: Any) -> np.ndarray:
-    """Every candidate anchor place (n, 3) [m] of a scenario."""
-    from anchorplan.pipeline._strategies import build_candidates
+def site_drawing(environment: Any) -> PlanDrawing:
+    """A :class:`~anchorplan.environment.SiteEnvironment`'s plan: its wall pieces (outer walls
+    included) with their materials, the openings cut into them, and the obstacles' footprints."""
+    site = environment.site
+    outline = tuple(np.vstack([ring, ring[:1]]) for ring in (np.asarray(r, float) for r in (site.outline, *site.holes)))
+    walls, openings = [], []
+    for piece in environment.segments:
+        a, b = np.asarray(piece.a, float), np.asarray(piece.b, float)
+        walls.append((np.vstack([a, b]), 2.0 * piece.half, piece.material))
+        unit = (b - a) / np.linalg.norm(b - a)
+        openings += [np.vstack([a + start * unit, a + end * unit]) for start, end, _, _ in piece.openings]
+    obstacles = tuple((np.asarray(o.polygon, float), o.material) for o in site.obstacles)
+    keep_out = tuple(np.asarray(zone.polygon, float) for zone in site.keep_out)
+    return PlanDrawing(outline, tuple(walls), tuple(openings), obstacles, keep_out)
 
-    return build_candidates(scenario.anchor_places, scenario.domain).positions
+
+def candidate_places(scenario: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Every candidate anchor place of a scenario, its environment's or else the box faces':
+    positions (n, 3) [m] and the surface of each (a face, ``wall:<id>``, ``ceiling``, ``point``)."""
+    environment = getattr(scenario, "environment", None)
+    if hasattr(environment, "candidate_places"):
+        candidates = environment.candidate_places()
+    else:
+        from anchorplan.pipeline._strategies import build_candidates
+
+        candidates = build_candidates(scenario.anchor_places, scenario.domain)
+    return candidates.positions, candidates.planes
 
 
 # --- drawing ---------------------------------------------------------------------------------
@@ -74,15 +102,22 @@ def _edges(centres: np.ndarray) -> np.ndarray:
     return np.concatenate([[2 * centres[0] - middle[0]], middle, [2 * centres[-1] - middle[-1]]])
 
 
+#: Colours of the default materials (others take the tab10 colours in turn).
+MATERIAL_COLOURS = {"concrete": "#555555", "brick": "#b5523b", "plasterboard": "#e6a532", "partition": "#e6a532",
+                    "wood": "#8c5a2b", "wooden-shelf": "#a0522d", "glass": "#4fb3d9", "metal": "#3b5ba5"}
+
+
 def _material_colours(names: Sequence[str]) -> dict[str, Any]:
     import matplotlib
 
     palette = matplotlib.colormaps["tab10"].colors
-    return {name: palette[i % len(palette)] for i, name in enumerate(dict.fromkeys(names))}
+    unknown = [name for name in dict.fromkeys(names) if name not in MATERIAL_COLOURS]
+    return {name: MATERIAL_COLOURS.get(name) or palette[unknown.index(name) % len(palette)] for name in dict.fromkeys(names)}
 
 
 def draw_plan(ax: Any, plan: PlanDrawing) -> None:
-    """Outline in black, walls coloured by material (width ∝ thickness), openings white, obstacles hatched."""
+    """Outline in black, walls coloured by material (width ∝ thickness), openings white, obstacles
+    hatched, keep-out zones dashed red."""
     from matplotlib.patches import Polygon
 
     for ring in plan.outline:
@@ -92,10 +127,12 @@ def draw_plan(ax: Any, plan: PlanDrawing) -> None:
         ax.plot(points[:, 0], points[:, 1], color=colours[material], linewidth=max(1.0, 8 * thickness),
                 solid_capstyle="butt", zorder=4)
     for segment in plan.openings:
-        ax.plot(segment[:, 0], segment[:, 1], color="white", linewidth=2.0, zorder=5)
+        ax.plot(segment[:, 0], segment[:, 1], color="white", linewidth=3.0, zorder=5)
     for footprint, material in plan.obstacles:
         ax.add_patch(Polygon(footprint, closed=True, facecolor=colours[material], edgecolor="black", alpha=0.55,
                              hatch="//", linewidth=0.6, zorder=4))
+    for zone in plan.keep_out:
+        ax.add_patch(Polygon(zone, closed=True, fill=False, edgecolor="tab:red", linestyle="--", linewidth=0.9, zorder=4))
 
 
 def _material_legend(ax: Any, plan: PlanDrawing) -> bool:
@@ -209,13 +246,23 @@ def plot_heatmap(heatmap: HeatMap, plan: PlanDrawing, anchors: np.ndarray, title
     return fig
 
 
-def plot_site_plan(plan: PlanDrawing, candidates: np.ndarray, anchors: np.ndarray, tags: np.ndarray, title: str) -> Any:
-    """Plan view: outline, walls by material, openings, obstacles, candidate places, chosen anchors, tag points."""
+def plot_site_plan(plan: PlanDrawing, candidates: tuple[np.ndarray, np.ndarray], anchors: np.ndarray, tags: np.ndarray,
+                   title: str) -> Any:
+    """Plan view: outline, walls by material, openings, obstacles, keep-out zones (dashed red),
+    candidate places (squares on walls and faces, crosses on the ceiling), chosen anchors, tag points.
+
+    ``candidates`` is (positions (n, 3) [m], surface labels (n,)) as :func:`candidate_places` gives it.
+    """
     fig, ax = _plan_axes(plan, right=1.8)
     ax.scatter(tags[:, 0], tags[:, 1], s=4, color="tab:blue", alpha=0.35, label="tag points", zorder=2)
-    if len(candidates):
-        ax.scatter(candidates[:, 0], candidates[:, 1], s=9, marker="s", facecolors="none", edgecolors="0.45",
+    positions, surfaces = candidates
+    ceiling = np.asarray(surfaces) == "ceiling"
+    if (~ceiling).any():
+        ax.scatter(positions[~ceiling, 0], positions[~ceiling, 1], s=9, marker="s", facecolors="none", edgecolors="0.45",
                    linewidths=0.6, label="candidate places", zorder=3)
+    if ceiling.any():
+        ax.scatter(positions[ceiling, 0], positions[ceiling, 1], s=12, marker="x", color="0.45", linewidths=0.6,
+                   label="ceiling places", zorder=3)
     draw_plan(ax, plan)
     _draw_anchors(ax, anchors)
     ax.set_title(title, fontsize=8)
