@@ -102,3 +102,43 @@ def test_report_embeds_the_csv_grids(run, folder):
             np.testing.assert_array_equal(np.array(grid["z"], float), values)
     outline = np.array(data["plan"]["outline"][0])
     assert outline.min(axis=0).tolist() == [0.0, 0.0] and outline.max(axis=0).tolist() == [8.0, 6.0]
+
+
+def small_site():
+    """A 10 × 6 m plan: a plasterboard wall at x = 4 with a 1 m door 2 m from its south end, a
+    metal rack, a keep-out zone, wall places and a ceiling grid."""
+    from anchorplan.environment import SiteEnvironment, Site
+
+    return SiteEnvironment(Site.model_validate({
+        "outline": [[0, 0], [10, 0], [10, 6], [0, 6]],
+        "walls": [{"id": "middle", "points": [[4, 0], [4, 6]], "thickness": 0.1, "material": "plasterboard",
+                   "openings": [{"position": 2.0, "width": 1.0}]}],
+        "obstacles": [{"polygon": [[6, 2], [8, 2], [8, 3], [6, 3]], "z": [0, 2], "material": "metal"}],
+        "keep_out": [{"polygon": [[0, 0], [2, 0], [2, 1], [0, 1]]}],
+        "anchor_places": {"walls": [{"walls": "outer", "heights": [2.5], "spacing": 2.0}], "ceiling": {"spacing": 3.0}},
+    }))
+
+
+def test_site_drawing_has_every_wall_opening_and_obstacle():
+    from types import SimpleNamespace
+
+    from anchorplan.frontends._heatmap_figures import MATERIAL_COLOURS, candidate_places, plot_site_plan
+
+    environment = small_site()
+    scenario = SimpleNamespace(environment=environment)
+    plan = plan_drawing(scenario)
+    np.testing.assert_array_equal(plan.outline[0], [[0, 0], [10, 0], [10, 6], [0, 6], [0, 0]])
+    materials = [material for _, _, material in plan.walls]
+    assert materials == ["concrete"] * 4 + ["plasterboard"]  # four outer edges, then the interior wall
+    assert plan.walls[-1][1] == pytest.approx(0.1)
+    np.testing.assert_allclose(plan.openings, [[[4, 2], [4, 3]]])  # the door, 2 m to 3 m along the wall
+    assert [material for _, material in plan.obstacles] == ["metal"] and len(plan.keep_out) == 1
+    positions, surfaces = candidate_places(scenario)
+    assert "ceiling" in set(surfaces) and len(positions) == len(surfaces)
+    fig = plot_site_plan(plan, (positions, surfaces), positions[:4], environment.tag_points(), "small site")
+    colours = {tuple(np.round(line.get_color(), 3)) if not isinstance(line.get_color(), str) else line.get_color()
+               for line in fig.axes[0].lines}
+    assert {MATERIAL_COLOURS["concrete"], MATERIAL_COLOURS["plasterboard"]} <= colours
+    labels = [text.get_text() for legend in fig.axes[0].get_children() if type(legend).__name__ == "Legend"
+              for text in legend.get_texts()]
+    assert {"concrete", "plasterboard", "metal", "tag points", "candidate places", "ceiling places", "anchors"} <= set(labels)
