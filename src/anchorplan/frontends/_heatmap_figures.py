@@ -18,7 +18,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from anchorplan.analysis import heatmap_grid, heatmaps
-from anchorplan.analysis._heatmaps import HeatMap
+from anchorplan.analysis._heatmaps import COUNT_COLUMNS, HeatMap
 from anchorplan.pipeline._result import DesignResult
 
 DPI = 150
@@ -175,7 +175,7 @@ def _draw_anchors(ax: Any, anchors: np.ndarray, numbered: bool = True) -> None:
 
 
 #: Inches around the plan's axes: left (tick labels), bottom, top (a two-line title).
-_MARGINS = (0.75, 0.55, 0.7)
+_MARGINS = (0.75, 0.55, 0.6)
 
 
 def _plan_axes(plan: PlanDrawing, right: float, width: float = 5.2) -> tuple[Any, Any]:
@@ -215,7 +215,7 @@ def plot_heatmap(heatmap: HeatMap, plan: PlanDrawing, anchors: np.ndarray, title
     blank. ``limits`` (low, high) fixes the colour scale, so the maps of one quantity compare
     across arrangements. Errors: yellow is small; F and anchor counts: yellow is large.
     """
-    from matplotlib.colors import ListedColormap
+    from matplotlib.colors import BoundaryNorm, ListedColormap, Normalize
 
     x, y, values = heatmap_grid(heatmap.data, heatmap.quantity)
     present = np.isfinite(heatmap_grid(heatmap.data.assign(_present=1.0), "_present")[2])
@@ -228,14 +228,20 @@ def plot_heatmap(heatmap: HeatMap, plan: PlanDrawing, anchors: np.ndarray, title
                                     zorder=1))
     finite = values[np.isfinite(values)]
     low, high = limits if limits is not None else ((finite.min(), finite.max()) if finite.size else (0.0, 1.0))
+    counts = heatmap.quantity in {column for column, _, _ in COUNT_COLUMNS}
+    if counts:  # whole anchors: one colour per count, ticks on the integers
+        norm = BoundaryNorm(np.arange(-0.5, max(high, 1.0) + 1.0), 256)
+    else:
+        norm = Normalize(low, high if high > low else low + 1e-9)
     mesh = ax.pcolormesh(edges_x, edges_y, np.ma.masked_invalid(values),
-                         cmap="viridis_r" if heatmap.quantity.endswith("_error") else "viridis",
-                         vmin=low, vmax=high if high > low else low + 1e-9, zorder=2)
+                         cmap="viridis_r" if heatmap.quantity.endswith("_error") else "viridis", norm=norm, zorder=2)
     meshes.append(mesh)
     _clip_to_plan(ax, plan, meshes)
     box = ax.get_position()
     bar = fig.colorbar(mesh, cax=fig.add_axes((box.x1 + 0.15 / fig.get_figwidth(), box.y0,
                                                0.18 / fig.get_figwidth(), box.height)))
+    if counts:
+        bar.set_ticks(np.arange(0, max(high, 1.0) + 1.0, max(1, int(np.ceil((high + 1) / 12)))))
     bar.set_label(heatmap.label, fontsize=8)
     bar.ax.tick_params(labelsize=7)
     draw_plan(ax, plan)
