@@ -142,3 +142,16 @@ def test_site_drawing_has_every_wall_opening_and_obstacle():
     labels = [text.get_text() for legend in fig.axes[0].get_children() if type(legend).__name__ == "Legend"
               for text in legend.get_texts()]
     assert {"concrete", "plasterboard", "metal", "tag points", "candidate places", "ceiling places", "anchors"} <= set(labels)
+
+
+def test_anchor_count_maps_when_the_errors_carry_counts(run, tmp_path):
+    import dataclasses
+
+    errors = run.errors.assign(n_anchors_los=run.errors["tag"] % 5, n_anchors_in_range=4 + run.errors["tag"] % 2)
+    written = write_heatmaps(dataclasses.replace(run, errors=errors), tmp_path, figures=True)
+    names = {p.name for p in written}
+    assert {"heatmap_anchors-los.csv", "heatmap_anchors-los.png", "heatmap_anchors-in-range.csv"} <= names
+    csv = pd.read_csv(tmp_path / "heatmap_anchors-los.csv")
+    mine = errors[errors.combination == run.best.combination]
+    worst = mine.groupby(["x", "y"])["n_anchors_los"].min()  # the height that sees the fewest
+    np.testing.assert_array_equal(csv.set_index(["x", "y"])["n_anchors_los"].to_numpy(), worst.to_numpy())
