@@ -10,7 +10,7 @@ from matplotlib.collections import QuadMesh
 
 import anchorplan as ap
 from anchorplan import analysis
-from anchorplan.frontends._heatmap_figures import plan_drawing, plot_heatmap, write_heatmaps
+from anchorplan.frontends._heatmap_figures import HeatmapFigure, plan_drawing, plot_heatmap, write_heatmaps
 
 #: Two arrangements × N = 4..5 × two devices on a 3 × 3 × 2 tag grid.
 SMALL = {
@@ -71,15 +71,23 @@ def test_csv_holds_the_per_location_numbers_of_errors_parquet(run, folder):
     np.testing.assert_allclose((f["F_0.3"] * f["n_heights"]).sum() / f["n_heights"].sum(), best.fraction)
 
 
+def drawn_values(fig):
+    """The cell values of a heat-map figure, NaN where masked."""
+    mesh = [m for m in fig.axes[0].collections if isinstance(m, QuadMesh) and m.get_zorder() == 2][0]
+    return np.ma.filled(mesh.get_array(), np.nan).reshape(-1)
+
+
 def test_each_figure_draws_its_csv(run, folder):
     plan = plan_drawing(run.scenario)
-    for heatmap in analysis.heatmaps(run.errors, run.combinations, run.best.combination, 0.3):
+    maps = analysis.heatmaps(run.errors, run.combinations, run.best.combination, 0.3)
+    reused = HeatmapFigure(plan, maps[0].data)  # as write_heatmaps draws them: one figure, map after map
+    for heatmap in maps:
         csv = pd.read_csv(folder / f"{heatmap.name}.csv")
         pd.testing.assert_frame_equal(csv, heatmap.data, check_exact=False, rtol=1e-15)
-        fig = plot_heatmap(heatmap, plan, run.best.anchor_positions, heatmap.name)
-        drawn = [m for m in fig.axes[0].collections if isinstance(m, QuadMesh) and m.get_zorder() == 2][0]
-        np.testing.assert_array_equal(np.ma.filled(drawn.get_array(), np.nan).reshape(-1),
-                                      analysis.heatmap_grid(csv, heatmap.quantity)[2].reshape(-1))
+        expected = analysis.heatmap_grid(csv, heatmap.quantity)[2].reshape(-1)
+        np.testing.assert_array_equal(drawn_values(reused.draw(heatmap, run.best.anchor_positions, heatmap.name)), expected)
+        np.testing.assert_array_equal(drawn_values(plot_heatmap(heatmap, plan, run.best.anchor_positions, "")), expected)
+        assert reused.bar.ax.get_ylabel() == heatmap.label
 
 
 def test_without_figures_only_the_csv_files(run, tmp_path):

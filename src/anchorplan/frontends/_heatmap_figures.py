@@ -166,12 +166,13 @@ def _clip_to_plan(ax: Any, plan: PlanDrawing, artists: Sequence[Any]) -> None:
         artist.set_clip_path(patch)
 
 
-def _draw_anchors(ax: Any, anchors: np.ndarray, numbered: bool = True) -> None:
-    ax.scatter(anchors[:, 0], anchors[:, 1], marker="^", s=46, color="tab:red", edgecolors="white", linewidths=0.6,
-               zorder=6, label="anchors")
-    if numbered:
-        for k, p in enumerate(anchors):
-            ax.annotate(f"A{k + 1}", (p[0], p[1]), fontsize=6, xytext=(3, 3), textcoords="offset points", zorder=7)
+def _draw_anchors(ax: Any, anchors: np.ndarray) -> list[Any]:
+    """Anchors as red triangles numbered A1, A2, … in their order; returns the artists."""
+    drawn = [ax.scatter(anchors[:, 0], anchors[:, 1], marker="^", s=46, color="tab:red", edgecolors="white",
+                        linewidths=0.6, zorder=6, label="anchors")]
+    drawn += [ax.annotate(f"A{k + 1}", (p[0], p[1]), fontsize=6, xytext=(3, 3), textcoords="offset points", zorder=7)
+              for k, p in enumerate(anchors)]
+    return drawn
 
 
 #: Inches around the plan's axes: left (tick labels), bottom, top (a two-line title).
@@ -206,50 +207,79 @@ def _plan_axes(plan: PlanDrawing, right: float, width: float = 5.2) -> tuple[Any
     return fig, ax
 
 
+class HeatmapFigure:
+    """Heat maps over one plan and one set of tag locations, drawn one after another on one figure.
+
+    Making axes and their ticks is most of what a small figure costs; every map of a run shares
+    the plan and the locations, so the figure is built once and each :meth:`draw` only changes
+    the cells' values, colour scale, anchors and title (as the comparison figure does).
+
+    Parameters
+    ----------
+    plan : PlanDrawing
+    locations : pandas.DataFrame
+        ``x``, ``y`` [m] of the tag locations (any heat map's table).
+    """
+
+    def __init__(self, plan: PlanDrawing, locations: Any) -> None:
+        from matplotlib.colors import ListedColormap
+
+        x, y, present = heatmap_grid(locations.assign(_present=1.0), "_present")
+        self.present = np.isfinite(present)
+        self.figure, self.ax = _plan_axes(plan, right=1.1)
+        edges_x, edges_y = _edges(x), _edges(y)
+        empty = np.full(self.present.shape, np.nan)
+        self.failed = self.ax.pcolormesh(edges_x, edges_y, empty, cmap=ListedColormap([FAILED_COLOUR]), vmin=0, vmax=1,
+                                         zorder=1)
+        self.mesh = self.ax.pcolormesh(edges_x, edges_y, np.ma.masked_invalid(empty), zorder=2)
+        _clip_to_plan(self.ax, plan, [self.failed, self.mesh])
+        box, width = self.ax.get_position(), self.figure.get_figwidth()
+        self.bar = self.figure.colorbar(self.mesh, cax=self.figure.add_axes((box.x1 + 0.15 / width, box.y0, 0.18 / width,
+                                                                             box.height)))
+        self.bar.ax.tick_params(labelsize=7)
+        draw_plan(self.ax, plan)
+        self._anchors: list[Any] = []
+
+    def draw(self, heatmap: HeatMap, anchors: np.ndarray, title: str, limits: tuple[float, float] | None = None) -> Any:
+        """Show one map; returns the figure.
+
+        Cells are centred on the locations and clipped to the outline. Locations where no tag
+        height was localized (the quantity is NaN there) are black; cells with no location stay
+        blank. ``limits`` (low, high) fixes the colour scale, so the maps of one quantity compare
+        across arrangements. Errors: yellow is small; F and anchor counts: yellow is large.
+        """
+        from matplotlib.colors import BoundaryNorm, Normalize
+
+        values = heatmap_grid(heatmap.data, heatmap.quantity)[2]
+        failed = self.present & ~np.isfinite(values)
+        self.failed.set_array(np.where(failed, 1.0, np.nan).ravel())
+        finite = values[np.isfinite(values)]
+        low, high = limits if limits is not None else ((finite.min(), finite.max()) if finite.size else (0.0, 1.0))
+        counts = heatmap.quantity in {column for column, _, _ in COUNT_COLUMNS}
+        if counts:  # whole anchors: one colour per count, ticks on the integers
+            norm = BoundaryNorm(np.arange(-0.5, max(high, 1.0) + 1.0), 256)
+        else:
+            norm = Normalize(low, high if high > low else low + 1e-9)
+        self.mesh.set_array(np.ma.masked_invalid(values).ravel())
+        self.mesh.set_cmap("viridis_r" if heatmap.quantity.endswith("_error") else "viridis")
+        self.mesh.set_norm(norm)
+        self.bar.update_normal(self.mesh)
+        if counts:
+            self.bar.set_ticks(np.arange(0, max(high, 1.0) + 1.0, max(1, int(np.ceil((high + 1) / 12)))))
+        self.bar.set_label(heatmap.label, fontsize=8)
+        for artist in self._anchors:
+            artist.remove()
+        self._anchors = _draw_anchors(self.ax, anchors)
+        heights = int(heatmap.data["n_heights"].max())
+        note = f"{heights} tag heights pooled per location" if heights > 1 else "one tag height"
+        self.ax.set_title(f"{title}\n{note}" + ("; black: no height localized" if failed.any() else ""), fontsize=8)
+        return self.figure
+
+
 def plot_heatmap(heatmap: HeatMap, plan: PlanDrawing, anchors: np.ndarray, title: str,
                  limits: tuple[float, float] | None = None) -> Any:
-    """One quantity over the plan, cells at the tag locations, the plan and the anchors on top.
-
-    Cells are centred on the locations and clipped to the outline. Locations where no tag
-    height was localized (the quantity is NaN there) are black; cells with no location stay
-    blank. ``limits`` (low, high) fixes the colour scale, so the maps of one quantity compare
-    across arrangements. Errors: yellow is small; F and anchor counts: yellow is large.
-    """
-    from matplotlib.colors import BoundaryNorm, ListedColormap, Normalize
-
-    x, y, values = heatmap_grid(heatmap.data, heatmap.quantity)
-    present = np.isfinite(heatmap_grid(heatmap.data.assign(_present=1.0), "_present")[2])
-    fig, ax = _plan_axes(plan, right=1.1)
-    edges_x, edges_y = _edges(x), _edges(y)
-    failed = present & ~np.isfinite(values)
-    meshes = []
-    if failed.any():
-        meshes.append(ax.pcolormesh(edges_x, edges_y, np.where(failed, 1.0, np.nan), cmap=ListedColormap([FAILED_COLOUR]),
-                                    zorder=1))
-    finite = values[np.isfinite(values)]
-    low, high = limits if limits is not None else ((finite.min(), finite.max()) if finite.size else (0.0, 1.0))
-    counts = heatmap.quantity in {column for column, _, _ in COUNT_COLUMNS}
-    if counts:  # whole anchors: one colour per count, ticks on the integers
-        norm = BoundaryNorm(np.arange(-0.5, max(high, 1.0) + 1.0), 256)
-    else:
-        norm = Normalize(low, high if high > low else low + 1e-9)
-    mesh = ax.pcolormesh(edges_x, edges_y, np.ma.masked_invalid(values),
-                         cmap="viridis_r" if heatmap.quantity.endswith("_error") else "viridis", norm=norm, zorder=2)
-    meshes.append(mesh)
-    _clip_to_plan(ax, plan, meshes)
-    box = ax.get_position()
-    bar = fig.colorbar(mesh, cax=fig.add_axes((box.x1 + 0.15 / fig.get_figwidth(), box.y0,
-                                               0.18 / fig.get_figwidth(), box.height)))
-    if counts:
-        bar.set_ticks(np.arange(0, max(high, 1.0) + 1.0, max(1, int(np.ceil((high + 1) / 12)))))
-    bar.set_label(heatmap.label, fontsize=8)
-    bar.ax.tick_params(labelsize=7)
-    draw_plan(ax, plan)
-    _draw_anchors(ax, anchors)
-    heights = int(heatmap.data["n_heights"].max())
-    note = f"{heights} tag heights pooled per location" if heights > 1 else "one tag height"
-    ax.set_title(f"{title}\n{note}" + ("; black: no height localized" if failed.any() else ""), fontsize=8)
-    return fig
+    """One quantity over the plan (see :meth:`HeatmapFigure.draw`) on a figure of its own."""
+    return HeatmapFigure(plan, heatmap.data).draw(heatmap, anchors, title, limits)
 
 
 def plot_site_plan(plan: PlanDrawing, candidates: tuple[np.ndarray, np.ndarray], anchors: np.ndarray, tags: np.ndarray,
@@ -320,6 +350,7 @@ def write_heatmaps(result: DesignResult, folder: str | Path, figures: bool = Tru
         return written
     plan = plan_drawing(result.scenario)
     limits = scale_limits(maps)
+    figure = HeatmapFigure(plan, maps[0].data)
     drawn: dict[tuple[int, str], Path] = {}
     for heatmap in maps:
         row = heatmap.configuration
@@ -331,7 +362,7 @@ def write_heatmaps(result: DesignResult, folder: str | Path, figures: bool = Tru
             anchors = result.anchors_of(str(row["arrangement"]), int(row["n_anchors"]), str(row["device"]),
                                         int(row["repeats"]))
             title = configuration_title(result, heatmap, best.combination)
-            drawn[key] = _save(plot_heatmap(heatmap, plan, anchors, title, limits[heatmap.quantity]), path)
+            drawn[key] = _save(figure.draw(heatmap, anchors, title, limits[heatmap.quantity]), path)
         written.append(path)
     title = (f"{result.scenario.name}: plan, recommended anchors ({best.arrangement}, N = {best.n_anchors}, "
              f"{best.device})")

@@ -125,7 +125,7 @@
       const cell = {
         type: "heatmap", x: grid.x, y: grid.y, z: grid.z, zmin: q.limits[0], zmax: q.limits[1], colorscale: "Viridis",
         reversescale: isError, colorbar: { title: { text: q.label } }, name: q.label,
-        hovertemplate: `(%{x:.2f}, %{y:.2f}) m: ${q.label.replace(/ \[.*\]$/, "")} = %{z:.3f}<extra></extra>` };
+        hovertemplate: `(%{x:.2f}, %{y:.2f}) m: ${q.label.replace(/ \[.*\]$/, "")} = %{z${isError ? ":.3f" : q.quantity.startsWith("F_") ? ":.2f" : ""}}<extra></extra>` };
       const anchors = { type: "scatter", mode: "markers+text", name: "anchors", x: conf.anchors.map((p) => p[0]),
         y: conf.anchors.map((p) => p[1]), text: conf.anchors.map((_, k) => "A" + (k + 1)), textposition: "top right",
         marker: { symbol: "triangle-up", size: 11, color: "#d62728", line: { color: "white", width: 1 } },
