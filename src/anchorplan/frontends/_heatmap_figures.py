@@ -107,12 +107,15 @@ MATERIAL_COLOURS = {"concrete": "#555555", "brick": "#b5523b", "plasterboard": "
                     "wood": "#8c5a2b", "wooden-shelf": "#a0522d", "glass": "#4fb3d9", "metal": "#3b5ba5"}
 
 
-def _material_colours(names: Sequence[str]) -> dict[str, Any]:
-    import matplotlib
+#: Colours of materials without one of their own, in turn (matplotlib's tab10).
+OTHER_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf")
 
-    palette = matplotlib.colormaps["tab10"].colors
+
+def material_colours(names: Sequence[str]) -> dict[str, str]:
+    """A colour (hex) per material name, the default materials' own, others in turn; the PNGs and the report share them."""
     unknown = [name for name in dict.fromkeys(names) if name not in MATERIAL_COLOURS]
-    return {name: MATERIAL_COLOURS.get(name) or palette[unknown.index(name) % len(palette)] for name in dict.fromkeys(names)}
+    return {name: MATERIAL_COLOURS.get(name) or OTHER_COLOURS[unknown.index(name) % len(OTHER_COLOURS)]
+            for name in dict.fromkeys(names)}
 
 
 def draw_plan(ax: Any, plan: PlanDrawing) -> None:
@@ -122,7 +125,7 @@ def draw_plan(ax: Any, plan: PlanDrawing) -> None:
 
     for ring in plan.outline:
         ax.plot(ring[:, 0], ring[:, 1], color="black", linewidth=1.6, zorder=4)
-    colours = _material_colours([m for _, _, m in plan.walls] + [m for _, m in plan.obstacles])
+    colours = material_colours([m for _, _, m in plan.walls] + [m for _, m in plan.obstacles])
     for points, thickness, material in plan.walls:
         ax.plot(points[:, 0], points[:, 1], color=colours[material], linewidth=max(1.0, 8 * thickness),
                 solid_capstyle="butt", zorder=4)
@@ -139,7 +142,7 @@ def _material_legend(ax: Any, plan: PlanDrawing) -> bool:
     """A legend of the plan's materials right of the axes; False (none) for a plan without walls or obstacles."""
     from matplotlib.patches import Patch
 
-    colours = _material_colours([m for _, _, m in plan.walls] + [m for _, m in plan.obstacles])
+    colours = material_colours([m for _, _, m in plan.walls] + [m for _, m in plan.obstacles])
     if colours:
         ax.legend(handles=[Patch(color=c, label=name) for name, c in colours.items()], fontsize=7,
                   loc="upper left", bbox_to_anchor=(1.02, 1.0), title="material", title_fontsize=7)
@@ -272,6 +275,8 @@ class HeatmapFigure:
         self._anchors = _draw_anchors(self.ax, anchors)
         heights = int(heatmap.data["n_heights"].max())
         note = f"{heights} tag heights pooled per location" if heights > 1 else "one tag height"
+        if finite.size and finite.max() > high and not counts:
+            note += f"; top colour: ≥ {high:.3g}"
         self.ax.set_title(f"{title}\n{note}" + ("; black: no height localized" if failed.any() else ""), fontsize=8)
         return self.figure
 
@@ -311,21 +316,33 @@ def plot_site_plan(plan: PlanDrawing, candidates: tuple[np.ndarray, np.ndarray],
 # --- writing ---------------------------------------------------------------------------------
 
 
-def configuration_title(result: DesignResult, heatmap: HeatMap, recommended: int) -> str:
-    """``<scenario>: <quantity>, <arrangement>, N = <n>, <device>``, marked when it is the ``recommended`` combination."""
-    row = heatmap.configuration
+def configuration_label(row: dict[str, Any], recommended: int) -> str:
+    """``<arrangement>, N = <n>, <device>``, marked when the row is the ``recommended`` combination."""
     which = " (recommended)" if int(row["combination"]) == recommended else ""
-    return (f"{result.scenario.name}: {heatmap.label.rsplit(' [', 1)[0]}, {row['arrangement']}, "
-            f"N = {int(row['n_anchors'])}, {row['device']}{which}")
+    return f"{row['arrangement']}, N = {int(row['n_anchors'])}, {row['device']}{which}"
+
+
+def configuration_title(result: DesignResult, heatmap: HeatMap, recommended: int) -> str:
+    """``<scenario>: <quantity>, <arrangement>, N = <n>, <device>`` (see :func:`configuration_label`)."""
+    return (f"{result.scenario.name}: {heatmap.label.rsplit(' [', 1)[0]}, "
+            f"{configuration_label(heatmap.configuration, recommended)}")
 
 
 def scale_limits(maps: Sequence[HeatMap]) -> dict[str, tuple[float, float]]:
-    """One colour scale per quantity over all its maps: errors from 0, F over [0, 1], counts from 0."""
+    """One colour scale per quantity over all its maps: F over [0, 1]; counts from 0 to the most;
+    errors from 0 to the 95th percentile of every map's cells, so that a few cells far off
+    (the colour bar's top colour) leave the rest of the scale to the others."""
     limits = {}
     for quantity in dict.fromkeys(m.quantity for m in maps):
         values = np.concatenate([m.data[quantity].to_numpy(float) for m in maps if m.quantity == quantity])
-        top = float(np.nanmax(values)) if np.isfinite(values).any() else 1.0
-        limits[quantity] = (0.0, 1.0) if quantity.startswith("F_") else (0.0, max(top, 1e-9))
+        values = values[np.isfinite(values)]
+        if quantity.startswith("F_"):
+            limits[quantity] = (0.0, 1.0)
+        elif not values.size:
+            limits[quantity] = (0.0, 1.0)
+        else:
+            top = float(np.percentile(values, 95)) if quantity.endswith("_error") else float(values.max())
+            limits[quantity] = (0.0, max(top, 1e-9))
     return limits
 
 

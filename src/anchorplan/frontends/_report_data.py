@@ -200,7 +200,7 @@ def heatmap_data(result: DesignResult, recommended: int) -> dict[str, Any]:
     localized) per configuration; ``plan``: the
     outline rings, walls, openings and obstacles (x, y) [m] to draw over them.
     """
-    from anchorplan.frontends._heatmap_figures import plan_drawing, scale_limits
+    from anchorplan.frontends._heatmap_figures import configuration_label, material_colours, plan_drawing, scale_limits
 
     threshold = result.scenario.target.error_thresholds[0]
     maps = analysis.heatmaps(result.errors, result.combinations, recommended, threshold)
@@ -211,9 +211,10 @@ def heatmap_data(result: DesignResult, recommended: int) -> dict[str, Any]:
         if key not in seen:
             seen.add(key)
             anchors = result.anchors_of(str(row["arrangement"]), int(row["n_anchors"]), str(row["device"]), int(row["repeats"]))
-            which = "recommended" if heatmap.recommended else f"arrangement {row['arrangement']}"
+            label = configuration_label(row, recommended)
             configurations.append({"combination": int(row["combination"]), "anchors": _plain(anchors[:, :2]),
-                                   "title": f"{which}: {row['arrangement']}, N = {int(row['n_anchors'])}, {row['device']}"})
+                                   "title": f"recommended: {label.removesuffix(' (recommended)')}" if heatmap.recommended
+                                   else label})
         x, y, z = analysis.heatmap_grid(heatmap.data, heatmap.quantity)
         present = np.isfinite(analysis.heatmap_grid(heatmap.data.assign(_present=1.0), "_present")[2])
         failed = np.where(present & ~np.isfinite(z), 1.0, np.nan)
@@ -222,13 +223,16 @@ def heatmap_data(result: DesignResult, recommended: int) -> dict[str, Any]:
     for quantity, limits in scale_limits(maps).items():
         quantities[quantity]["limits"] = list(limits)
     plan = plan_drawing(result.scenario)
+    colours = material_colours([m for _, _, m in plan.walls] + [m for _, m in plan.obstacles])
     return {
         "threshold": threshold, "configurations": configurations, "quantities": list(quantities.values()),
         "plan": {"outline": [_plain(ring) for ring in plan.outline],
-                 "walls": [{"points": _plain(points), "thickness": thickness, "material": material}
+                 "walls": [{"points": _plain(points), "thickness": thickness, "material": material, "colour": colours[material]}
                            for points, thickness, material in plan.walls],
                  "openings": [_plain(segment) for segment in plan.openings],
-                 "obstacles": [{"points": _plain(points), "material": material} for points, material in plan.obstacles]},
+                 "obstacles": [{"points": _plain(points), "material": material, "colour": colours[material]}
+                               for points, material in plan.obstacles],
+                 "keep_out": [_plain(zone) for zone in plan.keep_out]},
     }
 
 

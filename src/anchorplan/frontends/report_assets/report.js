@@ -107,12 +107,11 @@
     const ring = (points, name, color, width) => ({ type: "scatter", mode: "lines", x: points.map((p) => p[0]),
       y: points.map((p) => p[1]), line: { color, width }, hoverinfo: "skip", name, showlegend: false });
     H.plan.outline.forEach((points) => traces.push(ring(points, "outline", "black", 2)));
-    const materials = [...new Set([...H.plan.walls, ...H.plan.obstacles].map((w) => w.material))];
-    const colour = (m) => COLOURS[materials.indexOf(m) % COLOURS.length];
-    H.plan.walls.forEach((w) => traces.push(ring(w.points, w.material, colour(w.material), Math.max(1.5, 20 * w.thickness))));
-    H.plan.openings.forEach((o) => traces.push(ring(o, "opening", "white", 3)));
-    H.plan.obstacles.forEach((o) => traces.push({ ...ring([...o.points, o.points[0]], o.material, colour(o.material), 1),
-      fill: "toself", fillcolor: colour(o.material), opacity: 0.5 }));
+    H.plan.walls.forEach((w) => traces.push(ring(w.points, w.material, w.colour, Math.max(1.5, 20 * w.thickness))));
+    H.plan.openings.forEach((o) => traces.push(ring(o, "opening", "white", 4)));
+    H.plan.obstacles.forEach((o) => traces.push({ ...ring([...o.points, o.points[0]], o.material, o.colour, 1),
+      fill: "toself", fillcolor: o.colour, opacity: 0.5 }));
+    H.plan.keep_out.forEach((z) => traces.push({ ...ring([...z, z[0]], "keep-out", "#d62728", 1.5), line: { color: "#d62728", width: 1.5, dash: "dash" } }));
     return traces;
   }
   let heatmapChoice = 0;
