@@ -85,3 +85,29 @@ def test_one_combination_key_equals_its_place_in_the_spawned_list():
 
     keys = combination_keys(20230915, 7)
     assert [combination_key(20230915, i) for i in range(7)] == list(keys)
+
+
+def test_normal_accuracy_distribution_has_the_uniforms_variance():
+    device = DeviceModel(name="n", accuracy=0.12, sigma_bin_edges=(0.0, 30.0), sigma=(0.0,),
+                         accuracy_distribution="normal")
+    ideal, ranges = _draw(20000, 1, "per-pair", device=device)
+    error = (ranges[:, 0, :] - ideal).ravel()
+    assert error.std() == pytest.approx(0.12 / np.sqrt(3), rel=0.01)
+    # normal, not uniform: about 4.6 % beyond 2σ (a uniform of that variance has none beyond 1.73σ)
+    assert (np.abs(error) > 2 * 0.12 / np.sqrt(3)).mean() == pytest.approx(0.0455, abs=0.004)
+
+
+def test_empirical_accuracy_distribution_resamples_the_given_values():
+    samples = (-0.05, 0.01, 0.02, 0.11)
+    device = DeviceModel(name="e", accuracy=0.0, sigma_bin_edges=(0.0, 30.0), sigma=(0.0,),
+                         accuracy_distribution="empirical", accuracy_samples=samples)
+    ideal, ranges = _draw(8000, 3, "per-measurement", device=device)
+    error = (ranges - ideal[:, None, :]).ravel()
+    values, counts = np.unique(np.round(error, 12), return_counts=True)
+    np.testing.assert_allclose(values, samples)
+    np.testing.assert_allclose(counts / error.size, 0.25, atol=0.01)
+
+
+def test_empirical_without_samples_is_refused():
+    with pytest.raises(ValueError, match="accuracy_samples"):
+        DeviceModel(name="e", accuracy=0.1, sigma_bin_edges=(0.0, 30.0), sigma=(0.0,), accuracy_distribution="empirical")

@@ -1,6 +1,6 @@
 """Validated value objects: scenario, domain, device, target, energy (pydantic, frozen)."""
 
-from anchorplan.models._device import DeviceModel, load_device_file
+from anchorplan.models._device import DeviceModel, MotionTerms, load_device_file
 from anchorplan.models._examples import example_names, example_text, load_scenario
 from anchorplan.models._presets import device_presets, get_device_preset
 from anchorplan.models._scenario import (
@@ -23,6 +23,7 @@ __all__ = [
     "DeviceModel",
     "Domain",
     "Energy",
+    "MotionTerms",
     "PlaneArea",
     "Scenario",
     "Simulation",

@@ -3,12 +3,72 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_serializer, model_validator
 
-from anchorplan.models._types import Name, NonNegativeMetres, Real
+from anchorplan.models._types import Name, NonNegative, NonNegativeMetres, Real, without_defaults
+
+#: Ways the per-pair accuracy term is drawn (``DeviceModel.accuracy_distribution``).
+ACCURACY_DISTRIBUTIONS: tuple[str, ...] = ("uniform", "normal", "empirical")
+#: Distributions of the excess range of an outlier (``MotionTerms.outlier_distribution``).
+OUTLIER_DISTRIBUTIONS: tuple[str, ...] = ("exponential", "uniform")
+
+
+class MotionTerms(BaseModel):
+    """Range-error terms of a tag ranging along a path (time series of epochs); each off by default.
+
+    For epoch e at time t_e [s] and anchor k, with true trajectory p(t) [m]:
+
+    * latency L: the range stamped t_e is the distance at t_e − L,
+      d_e = ‖p(t_e − L) − a_k‖, so it lags by about radial speed × L;
+    * motion scatter: the Gaussian σ of the device grows to
+      σ_e = sqrt(σ(d)² + σ_m² + (σ_v · v_e)²), σ_m = ``sigma_in_motion`` counted only while the
+      tag moves (speed v_e > ``stationary_speed``), σ_v = ``sigma_per_speed``;
+    * serial correlation: each anchor–tag error is AR(1) along the epochs,
+      w_e = ρ_e w_(e−1) + sqrt(1 − ρ_e²) z_e with ρ_e = exp(−(t_e − t_(e−1)) / τ), which keeps
+      the marginal σ (τ = ``correlation_time``; 0: independent epochs);
+    * outliers: with probability p per range a positive excess is added, exponential of mean
+      ``outlier_scale`` (late multipath arrivals) or uniform over [0, ``outlier_scale``].
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    latency: NonNegative = Field(
+        default=0.0, description="Range latency L [s]: the range stamped t is the distance at t − L."
+    )
+    sigma_in_motion: NonNegativeMetres = Field(
+        default=0.0, description="σ_m [m] added in quadrature to the device σ while the tag moves."
+    )
+    sigma_per_speed: NonNegative = Field(
+        default=0.0, description="σ_v [m per m/s]: σ_v × speed [m] added in quadrature to the device σ."
+    )
+    stationary_speed: NonNegative = Field(
+        default=0.05, description="Speed [m/s] at or below which the tag counts as still (no sigma_in_motion)."
+    )
+    outlier_probability: NonNegative = Field(
+        default=0.0, le=1.0, description="Probability p [-] that a range is an outlier (gains a positive excess)."
+    )
+    outlier_distribution: Literal["exponential", "uniform"] = Field(
+        default="exponential",
+        description="Outlier excess [m]: 'exponential' of mean outlier_scale (late multipath "
+        "arrivals) or 'uniform' over [0, outlier_scale].",
+    )
+    outlier_scale: NonNegativeMetres = Field(
+        default=0.0, description="Outlier scale [m]: mean (exponential) or upper bound (uniform) of the excess."
+    )
+    correlation_time: NonNegative = Field(
+        default=0.0,
+        description="AR(1) correlation time τ [s] of each anchor–tag error along time; ρ = exp(−Δt/τ) "
+        "between epochs Δt [s] apart; 0: independent epochs.",
+    )
+
+    @model_validator(mode="after")
+    def _outliers_have_a_size(self) -> "MotionTerms":
+        if self.outlier_probability > 0.0 and self.outlier_scale <= 0.0:
+            raise ValueError("outlier_probability > 0 needs outlier_scale > 0 m")
+        return self
 
 
 class DeviceModel(BaseModel):
@@ -42,6 +102,22 @@ class DeviceModel(BaseModel):
         description="Affine bias scale [-]: ranges gain bias_scale × r_ideal [m]; > −1, or biased "
         "ranges would shrink with distance and turn negative.",
     )
+    accuracy_distribution: Literal["uniform", "normal", "empirical"] = Field(
+        default="uniform",
+        description="Distribution [-] of the accuracy term around the biased range: 'uniform' on ± A "
+        "(the paper's); 'normal' with σ = A/√3 [m] (the uniform's variance); 'empirical': resampled "
+        "from accuracy_samples [m] (A then unused).",
+    )
+    accuracy_samples: tuple[Real, ...] | None = Field(
+        default=None,
+        description="Accuracy-term samples [m] for 'empirical': the calibration points' mean errors "
+        "from the bias line (written by `anchorplan calibrate`).",
+    )
+    motion: MotionTerms | None = Field(
+        default=None,
+        description="Terms of a moving tag (latency [s], motion σ [m], outliers, correlation time [s]); "
+        "used for time series (dynamic validation, scenarios with `motion:`). None: none.",
+    )
     source: str = Field(default="", description="Where the numbers come from (citation, file, fit).")
     calibration: dict[str, Any] | None = Field(
         default=None,
@@ -71,7 +147,13 @@ class DeviceModel(BaseModel):
             raise ValueError(f"sigma_bin_edges must start at 0 m, got {edges[0]}")
         if any(b <= a for a, b in zip(edges, edges[1:])):
             raise ValueError(f"sigma_bin_edges must increase strictly, got {list(edges)}")
+        if self.accuracy_distribution == "empirical" and not self.accuracy_samples:
+            raise ValueError("accuracy_distribution 'empirical' needs accuracy_samples (at least one value [m])")
         return self
+
+    @model_serializer(mode="wrap")
+    def _dump_without_off_terms(self, handler):
+        return without_defaults(handler(self), {"accuracy_distribution": "uniform", "accuracy_samples": None, "motion": None})
 
     @property
     def max_modelled_range(self) -> float:

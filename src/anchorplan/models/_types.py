@@ -8,7 +8,7 @@ A field that may be infinite says so in its description and uses a plain ``float
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
 from pydantic import AfterValidator, AllowInfNan, BaseModel, ConfigDict, Field, Strict
 
@@ -54,3 +54,17 @@ class Options(BaseModel):
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+
+def without_defaults(data: Any, defaults: dict[str, Any]) -> Any:
+    """``data`` (a model dump) without the keys of ``defaults`` whose value equals the default.
+
+    Optional extensions (motion terms, accuracy distributions) are left out of dumps while
+    they are off, so scenario files, fingerprints and results of models that do not use them
+    stay byte-identical to those written before the extensions existed.
+    """
+    if isinstance(data, dict):
+        for name, default in defaults.items():
+            if name in data and data[name] == default:
+                del data[name]
+    return data

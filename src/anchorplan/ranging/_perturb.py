@@ -2,20 +2,58 @@
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
 from numba import njit, prange
 
-from anchorplan.models._device import DeviceModel
+from anchorplan.models._device import ACCURACY_DISTRIBUTIONS, DeviceModel
 from anchorplan.ranging._streams import BIAS_SALT, NOISE_SALT, standard_normal, unit_uniform
 
 BiasMode = Literal["per-pair", "per-measurement"]
 BIAS_MODES: tuple[str, ...] = ("per-pair", "per-measurement")
+_SQRT3 = math.sqrt(3.0)
+
+
+@njit(cache=True, inline="always")
+def _accuracy_quantile(u, code, accuracy, samples):
+    """Accuracy term [m] at uniform quantile u ∈ [0, 1): uniform ± A or empirical resampling."""
+    if code == 0:
+        return accuracy * (2.0 * u - 1.0)
+    return samples[min(int(u * samples.size), samples.size - 1)]
+
+
+@njit(cache=True, inline="always")
+def accuracy_term(key, counter, code, accuracy, samples):
+    """Draw ``counter`` of the accuracy term [m] (code: index in ``ACCURACY_DISTRIBUTIONS``).
+
+    uniform: A(2u − 1); normal: (A/√3)·z, the uniform's variance A²/3; empirical: a sample
+    picked uniformly from ``samples``.
+    """
+    if code == 1:
+        return accuracy / _SQRT3 * standard_normal(key, counter)
+    return _accuracy_quantile(unit_uniform(key, counter), code, accuracy, samples)
+
+
+@njit(cache=True, inline="always")
+def accuracy_from_normal(w, code, accuracy, samples):
+    """Accuracy term [m] from a standard-normal w through u = Φ(w): the same marginal as
+    :func:`accuracy_term`, for a serially correlated (AR(1)) w."""
+    if code == 1:
+        return accuracy / _SQRT3 * w
+    u = 0.5 * (1.0 + math.erf(w / math.sqrt(2.0)))
+    return _accuracy_quantile(min(u, 1.0 - 1e-16), code, accuracy, samples)
+
+
+def accuracy_arguments(device: DeviceModel) -> tuple[int, np.ndarray]:
+    """(distribution code, samples [m]) of the device's accuracy term, for the kernels."""
+    samples = device.accuracy_samples if device.accuracy_samples else (0.0,)
+    return ACCURACY_DISTRIBUTIONS.index(device.accuracy_distribution), np.asarray(samples, dtype=np.float64)
 
 
 @njit(parallel=True, cache=True)
-def _perturb_kernel(ideal, keys, n_repeats, accuracy, offset, scale, edges, sigmas, per_pair):
+def _perturb_kernel(ideal, keys, n_repeats, accuracy, offset, scale, edges, sigmas, per_pair, code, samples):
     n_tags, n_anchors = ideal.shape
     out = np.empty((n_tags, n_repeats, n_anchors))
     n_bins = sigmas.size
@@ -29,14 +67,13 @@ def _perturb_kernel(ideal, keys, n_repeats, accuracy, offset, scale, edges, sigm
                 b += 1
             sigma = sigmas[b]
             centre = r + offset + scale * r
-            pair_bias = centre + accuracy * (2.0 * unit_uniform(bias_key, np.uint64(k)) - 1.0)
+            pair_bias = centre + accuracy_term(bias_key, np.uint64(k), code, accuracy, samples)
             for rep in range(n_repeats):
                 counter = np.uint64(rep * n_anchors + k)
                 if per_pair:
                     r_bias = pair_bias
                 else:
-                    u = unit_uniform(bias_key, np.uint64(n_anchors) + counter)
-                    r_bias = centre + accuracy * (2.0 * u - 1.0)
+                    r_bias = centre + accuracy_term(bias_key, np.uint64(n_anchors) + counter, code, accuracy, samples)
                 out[t, rep, k] = r_bias + sigma * standard_normal(noise_key, counter)
     return out
 
@@ -51,6 +88,8 @@ def perturb_ranges(
     """Perturbed ranges for every tag point, repeat and anchor.
 
     r_bias ~ U(biased(r_ideal) - A, biased(r_ideal) + A), then r_pert ~ N(r_bias, σ(r_ideal)²).
+    With ``device.accuracy_distribution`` 'normal' the accuracy term is N(0, A²/3) instead, with
+    'empirical' a resampled ``device.accuracy_samples`` value [m].
 
     Parameters
     ----------
@@ -88,4 +127,5 @@ def perturb_ranges(
         np.asarray(device.sigma_bin_edges, dtype=np.float64),
         np.asarray(device.sigma, dtype=np.float64),
         bias_mode == "per-pair",
+        *accuracy_arguments(device),
     )

@@ -23,6 +23,10 @@ _TO_UNIT = 1.0 / 9007199254740992.0  # 2**-53
 BIAS_SALT = np.uint64(0x243F6A8885A308D3)
 NOISE_SALT = np.uint64(0x13198A2E03707344)
 TAG_SALT = np.uint64(0xA4093822299F31D0)
+#: Time series (ranging._motion): the serially correlated accuracy term, outlier occurrence, outlier size.
+ACCURACY_SERIES_SALT = np.uint64(0x082EFA98EC4E6C89)
+OUTLIER_SALT = np.uint64(0x452821E638D01377)
+OUTLIER_SIZE_SALT = np.uint64(0xBE5466CF34E90C6C)
 
 
 @njit(cache=True, inline="always")

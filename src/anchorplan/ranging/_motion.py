@@ -1,0 +1,213 @@
+"""Ranges of a moving tag: time series of epochs with latency, motion scatter, outliers and AR(1) errors.
+
+A track is one tag's sequence of E epochs at times t_e [s] and true positions p_e [m]. For
+anchor a_k the range stamped t_e is built as (terms of :class:`~anchorplan.models.MotionTerms`,
+each off by default):
+
+1. latency L: d_e = ‖p(t_e − L) − a_k‖, p(·) linear between the epochs (extended along the
+   first / last segment beyond them) unless the caller gives the delayed positions;
+2. the device's bias and accuracy term, as for static tags (``ranging._perturb``); in
+   'per-measurement' mode with a correlation time the accuracy term is serially correlated
+   too: Φ of an AR(1) standard normal, mapped through the accuracy distribution's quantile,
+   so its marginal is unchanged;
+3. Gaussian scatter σ_e = sqrt(σ(d_e)² + σ_m²·[v_e > v_still] + (σ_v v_e)²), times an AR(1)
+   standard normal w_e = ρ_e w_(e−1) + sqrt(1 − ρ_e²) z_e, ρ_e = exp(−(t_e − t_(e−1))/τ),
+   w_0 = z_0: every w_e is N(0, 1), lag-1 correlation ρ;
+4. outliers: with probability p a positive excess, exponential of mean s or uniform on [0, s].
+
+Draws are counter-based (``ranging._streams``): track key × salt, counter e·K + k, so the
+numbers do not depend on how tracks are chunked. With no motion terms, speed 0 and a track
+of R epochs the ranges equal :func:`~anchorplan.ranging.perturb_ranges` with R repeats.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from anchorplan.models._device import OUTLIER_DISTRIBUTIONS, DeviceModel, MotionTerms
+from anchorplan.ranging._ideal import ideal_ranges
+from anchorplan.ranging._perturb import BIAS_MODES, accuracy_arguments, accuracy_from_normal, accuracy_term
+from anchorplan.ranging._streams import (
+    ACCURACY_SERIES_SALT,
+    BIAS_SALT,
+    NOISE_SALT,
+    OUTLIER_SALT,
+    OUTLIER_SIZE_SALT,
+    standard_normal,
+    unit_uniform,
+)
+
+
+@njit(parallel=True, cache=True)
+def _delayed_kernel(positions, times, latency):
+    n_tracks, n_epochs, _ = positions.shape
+    out = np.empty_like(positions)
+    for t in prange(n_tracks):
+        for e in range(n_epochs):
+            if latency == 0.0 or n_epochs == 1:
+                out[t, e] = positions[t, e]
+                continue
+            target = times[t, e] - latency
+            j = e
+            while j > 0 and times[t, j] > target:
+                j -= 1
+            j = min(j, n_epochs - 2)  # segment [j, j+1]; before the first epoch: the first one
+            span = times[t, j + 1] - times[t, j]
+            frac = 0.0 if span <= 0.0 else (target - times[t, j]) / span
+            for c in range(3):
+                out[t, e, c] = positions[t, j, c] + frac * (positions[t, j + 1, c] - positions[t, j, c])
+    return out
+
+
+@njit(parallel=True, cache=True)
+def _motion_kernel(distances, times, speeds, keys, accuracy, offset, scale, edges, sigmas, per_pair, code,
+                   samples, sigma_motion, sigma_speed, still, p_out, out_uniform, out_scale, tau):
+    n_tracks, n_epochs, n_anchors = distances.shape
+    out = np.empty_like(distances)
+    n_bins = sigmas.size
+    for t in prange(n_tracks):
+        bias_key = keys[t] ^ BIAS_SALT
+        noise_key = keys[t] ^ NOISE_SALT
+        series_key = keys[t] ^ ACCURACY_SERIES_SALT
+        outlier_key = keys[t] ^ OUTLIER_SALT
+        size_key = keys[t] ^ OUTLIER_SIZE_SALT
+        noise = np.zeros(n_anchors)
+        bias_state = np.zeros(n_anchors)
+        for e in range(n_epochs):
+            rho = 0.0
+            if tau > 0.0 and e > 0:
+                rho = math.exp(-(times[t, e] - times[t, e - 1]) / tau)
+            innovation = math.sqrt(1.0 - rho * rho)
+            speed = speeds[t, e]
+            extra = (sigma_speed * speed) ** 2
+            if speed > still:
+                extra += sigma_motion * sigma_motion
+            for k in range(n_anchors):
+                d = distances[t, e, k]
+                b = 0
+                while b < n_bins - 1 and d >= edges[b + 1]:
+                    b += 1
+                sigma = sigmas[b]
+                if extra > 0.0:
+                    sigma = math.sqrt(sigma * sigma + extra)
+                counter = np.uint64(e * n_anchors + k)
+                centre = d + offset + scale * d
+                if per_pair:
+                    a_term = accuracy_term(bias_key, np.uint64(k), code, accuracy, samples)
+                elif tau > 0.0:
+                    z = standard_normal(series_key, counter)
+                    bias_state[k] = z if e == 0 else rho * bias_state[k] + innovation * z
+                    a_term = accuracy_from_normal(bias_state[k], code, accuracy, samples)
+                else:
+                    a_term = accuracy_term(bias_key, np.uint64(n_anchors) + counter, code, accuracy, samples)
+                z = standard_normal(noise_key, counter)
+                noise[k] = z if (e == 0 or tau == 0.0) else rho * noise[k] + innovation * z
+                r = centre + a_term + sigma * noise[k]
+                if p_out > 0.0 and unit_uniform(outlier_key, counter) < p_out:
+                    u = unit_uniform(size_key, counter)
+                    r += out_scale * u if out_uniform else -out_scale * math.log(1.0 - u)
+                out[t, e, k] = r
+    return out
+
+
+def _as_tracks(values: np.ndarray, n_tracks: int, n_epochs: int) -> np.ndarray:
+    array = np.asarray(values, dtype=np.float64)
+    return np.ascontiguousarray(np.broadcast_to(array, (n_tracks, n_epochs)))
+
+
+def track_speeds(positions: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """Speed [m/s] at each epoch, (T, E), by finite differences along each track (0 for E = 1).
+
+    Parameters
+    ----------
+    positions : (T, E, 3) array [m]
+    times : (E,) or (T, E) array [s], increasing along each track
+    """
+    positions = np.asarray(positions, dtype=np.float64)
+    n_tracks, n_epochs = positions.shape[:2]
+    if n_epochs < 2:
+        return np.zeros((n_tracks, n_epochs))
+    t = _as_tracks(times, n_tracks, n_epochs)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        velocity = np.gradient(positions, axis=1) / np.gradient(t, axis=1)[..., None]
+    return np.nan_to_num(np.linalg.norm(velocity, axis=-1), nan=0.0, posinf=0.0)
+
+
+def delayed_positions(positions: np.ndarray, times: np.ndarray, latency: float) -> np.ndarray:
+    """True positions p(t_e − L) [m], (T, E, 3), linear between a track's epochs.
+
+    Before the first epoch the first segment is extended backwards (a straight track stays
+    exact); a track of one epoch stays where it is.
+    """
+    positions = np.ascontiguousarray(positions, dtype=np.float64)
+    n_tracks, n_epochs = positions.shape[:2]
+    return _delayed_kernel(positions, _as_tracks(times, n_tracks, n_epochs), float(latency))
+
+
+def motion_ranges(
+    anchor_positions: np.ndarray,
+    positions: np.ndarray,
+    times: np.ndarray,
+    device: DeviceModel,
+    keys: np.ndarray,
+    bias_mode: str = "per-pair",
+    speeds: np.ndarray | None = None,
+    delayed: np.ndarray | None = None,
+) -> np.ndarray:
+    """Simulated ranges of moving tags, one per track, epoch and anchor.
+
+    Parameters
+    ----------
+    anchor_positions : (K, 3) array [m]
+    positions : (T, E, 3) array [m]
+        True position of each track at each epoch.
+    times : (E,) or (T, E) array [s]
+        Epoch times, non-decreasing along each track.
+    device : DeviceModel
+        Bias, accuracy term, σ per distance bin [m]; ``device.motion`` (None: no motion terms).
+    keys : (T,) uint64 array
+        Random-stream key of each track (:func:`~anchorplan.ranging.tag_keys`).
+    bias_mode : {"per-pair", "per-measurement"}
+        ``"per-pair"``: one accuracy draw per (track, anchor), shared by the epochs;
+        ``"per-measurement"``: one per epoch, AR(1)-correlated when ``correlation_time`` > 0.
+    speeds : (T, E) array [m/s], optional
+        Tag speed at each epoch; default :func:`track_speeds`.
+    delayed : (T, E, 3) array [m], optional
+        True positions at t_e − latency when the caller has a finer trajectory than the
+        epochs; default :func:`delayed_positions`.
+
+    Returns
+    -------
+    ranges : (T, E, K) array [m]
+    """
+    if bias_mode not in BIAS_MODES:
+        from anchorplan._errors import UnknownNameError
+
+        raise UnknownNameError("bias mode", bias_mode, list(BIAS_MODES))
+    positions = np.asarray(positions, dtype=np.float64)
+    if positions.ndim != 3 or positions.shape[2] != 3:
+        raise ValueError(f"positions must have shape (T, E, 3), got {positions.shape}")
+    n_tracks, n_epochs = positions.shape[:2]
+    keys = np.ascontiguousarray(keys, dtype=np.uint64)
+    if keys.shape != (n_tracks,):
+        raise ValueError(f"keys must have shape ({n_tracks},), got {keys.shape}")
+    terms = device.motion if device.motion is not None else MotionTerms()
+    t = _as_tracks(times, n_tracks, n_epochs)
+    if delayed is None:
+        delayed = delayed_positions(positions, t, terms.latency)
+    anchors = np.asarray(anchor_positions, dtype=np.float64)
+    distances = ideal_ranges(anchors, np.asarray(delayed, dtype=np.float64).reshape(-1, 3))
+    distances = np.ascontiguousarray(distances.reshape(n_tracks, n_epochs, anchors.shape[0]))
+    v = track_speeds(positions, t) if speeds is None else _as_tracks(speeds, n_tracks, n_epochs)
+    return _motion_kernel(
+        distances, t, v, keys,
+        float(device.accuracy), float(device.bias_offset), float(device.bias_scale),
+        np.asarray(device.sigma_bin_edges, dtype=np.float64), np.asarray(device.sigma, dtype=np.float64),
+        bias_mode == "per-pair", *accuracy_arguments(device),
+        float(terms.sigma_in_motion), float(terms.sigma_per_speed), float(terms.stationary_speed),
+        float(terms.outlier_probability), OUTLIER_DISTRIBUTIONS.index(terms.outlier_distribution) == 1,
+        float(terms.outlier_scale), float(terms.correlation_time),
+    )

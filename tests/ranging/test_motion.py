@@ -1,0 +1,135 @@
+"""Time-series ranges of moving tags (ranging._motion), checked against hand computations."""
+
+import numpy as np
+import pytest
+
+from anchorplan.models import DeviceModel, MotionTerms
+from anchorplan.ranging import combination_keys, motion_ranges, perturb_ranges, tag_keys
+from anchorplan.ranging._motion import delayed_positions, track_speeds
+
+ANCHORS = np.array([[0.0, 0.0, 0.0], [20.0, 0.0, 0.0], [0.0, 20.0, 3.0], [20.0, 20.0, 3.0]])
+
+
+def _device(accuracy=0.0, sigma=0.0, **motion):
+    return DeviceModel(name="t", accuracy=accuracy, sigma_bin_edges=(0.0, 50.0), sigma=(sigma,),
+                       motion=MotionTerms(**motion) if motion else None)
+
+
+def _keys(n, seed=5):
+    return tag_keys(combination_keys(seed, 1)[0], np.arange(n))
+
+
+def _still_tracks(n_tracks, n_epochs, point=(5.0, 7.0, 1.0)):
+    return np.broadcast_to(np.asarray(point), (n_tracks, n_epochs, 3)).copy()
+
+
+@pytest.mark.parametrize("mode", ["per-pair", "per-measurement"])
+def test_still_tag_without_motion_terms_equals_the_static_perturbation(mode):
+    device = DeviceModel(name="s", accuracy=0.1, sigma_bin_edges=(0.0, 10.0, 50.0), sigma=(0.02, 0.05))
+    tracks = np.stack([_still_tracks(1, 6, p)[0] for p in ([5.0, 7.0, 1.0], [15.0, 2.0, 1.5], [9.0, 12.0, 0.5])])
+    times = np.arange(6) * 0.1
+    keys = _keys(3)
+    series = motion_ranges(ANCHORS, tracks, times, device, keys, mode)
+    ideal = np.linalg.norm(tracks[:, 0, None, :] - ANCHORS[None], axis=-1)
+    np.testing.assert_array_equal(series, perturb_ranges(ideal, device, 6, keys, mode))
+
+
+def test_latency_shifts_the_range_by_radial_speed_times_latency():
+    # tag moving straight away from anchor 0 along x at 1.5 m/s; no noise
+    speed, latency = 1.5, 0.18
+    times = np.arange(40) * 0.1
+    path = np.zeros((1, 40, 3))
+    path[0, :, 0] = 2.0 + speed * times
+    ranges = motion_ranges(ANCHORS[:1], path, times, _device(latency=latency), _keys(1))
+    np.testing.assert_allclose(ranges[0, :, 0], 2.0 + speed * times - speed * latency, atol=1e-12)
+
+
+def test_delayed_position_interpolates_between_epochs_and_extends_the_first_segment():
+    times = np.array([0.0, 1.0, 3.0])
+    track = np.array([[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 4.0, 0.0]]])
+    out = delayed_positions(track, times, 0.5)
+    np.testing.assert_allclose(out[0], [[-0.5, 0.0, 0.0], [0.5, 0.0, 0.0], [1.0, 3.0, 0.0]])
+
+
+def test_speeds_by_finite_differences():
+    times = np.arange(5) * 0.5
+    track = np.zeros((1, 5, 3))
+    track[0, :, 1] = 0.8 * times
+    np.testing.assert_allclose(track_speeds(track, times), 0.8)
+
+
+def test_lag1_autocorrelation_of_the_errors_is_exp_minus_dt_over_tau():
+    dt, tau = 0.1, 0.35
+    n_tracks, n_epochs = 400, 200
+    device = _device(sigma=0.05, correlation_time=tau)
+    tracks = _still_tracks(n_tracks, n_epochs)
+    errors = motion_ranges(ANCHORS, tracks, np.arange(n_epochs) * dt, device, _keys(n_tracks))
+    errors = errors - np.linalg.norm(tracks[0, 0] - ANCHORS, axis=-1)
+    x, y = errors[:, :-1, :].ravel(), errors[:, 1:, :].ravel()
+    rho = np.corrcoef(x, y)[0, 1]
+    assert rho == pytest.approx(np.exp(-dt / tau), abs=0.01)
+    # the innovations σ·sqrt(1 − ρ²) keep the marginal σ at every epoch, the first included
+    np.testing.assert_allclose(errors.std(axis=(0, 2))[[0, n_epochs // 2, -1]], 0.05, rtol=0.06)
+
+
+def test_correlated_accuracy_term_keeps_its_uniform_marginal():
+    tau, dt = 1.0, 0.1
+    device = _device(accuracy=0.2, correlation_time=tau)
+    tracks = _still_tracks(300, 100)
+    errors = motion_ranges(ANCHORS, tracks, np.arange(100) * dt, device, _keys(300), "per-measurement")
+    errors = errors - np.linalg.norm(tracks[0, 0] - ANCHORS, axis=-1)
+    assert errors.min() >= -0.2 and errors.max() <= 0.2
+    counts = np.histogram(errors, bins=4, range=(-0.2, 0.2))[0] / errors.size
+    np.testing.assert_allclose(counts, 0.25, atol=0.01)
+    # the uniform of a Gaussian AR(1) through Φ: lag-1 correlation (6/π)·asin(ρ/2) (Pearson 1907)
+    rho = np.exp(-dt / tau)
+    lag1 = np.corrcoef(errors[:, :-1].ravel(), errors[:, 1:].ravel())[0, 1]
+    assert lag1 == pytest.approx(6 / np.pi * np.arcsin(rho / 2), abs=0.01)
+
+
+@pytest.mark.parametrize("kind", ["exponential", "uniform"])
+def test_outlier_fraction_and_size(kind):
+    p, scale = 0.07, 0.8
+    device = _device(sigma=0.0, outlier_probability=p, outlier_distribution=kind, outlier_scale=scale)
+    tracks = _still_tracks(500, 50)
+    excess = motion_ranges(ANCHORS, tracks, np.arange(50) * 0.1, device, _keys(500))
+    excess = (excess - np.linalg.norm(tracks[0, 0] - ANCHORS, axis=-1)).ravel()
+    hit = excess > 1e-12
+    assert np.all(excess > -1e-12)
+    assert hit.mean() == pytest.approx(p, abs=3 * np.sqrt(p * (1 - p) / excess.size))
+    mean = scale if kind == "exponential" else scale / 2
+    assert excess[hit].mean() == pytest.approx(mean, rel=0.03)
+    if kind == "uniform":
+        assert excess.max() <= scale
+
+
+def test_motion_sigma_only_while_moving_and_grows_with_speed():
+    n_tracks = 3000
+    times = np.arange(3) * 0.1
+    moving = np.zeros((n_tracks, 3, 3))
+    moving[:, :, 0] = 5.0 + 2.0 * times
+    still = _still_tracks(n_tracks, 3, (5.0, 0.0, 0.0))
+    device = _device(sigma=0.03, sigma_in_motion=0.06, sigma_per_speed=0.02)
+    expected = np.sqrt(0.03**2 + 0.06**2 + (0.02 * 2.0) ** 2)
+    for tracks, sigma in ((moving, expected), (still, 0.03)):
+        r = motion_ranges(ANCHORS[:1], tracks, times, device, _keys(n_tracks))
+        err = r[:, :, 0] - np.linalg.norm(tracks - ANCHORS[0], axis=-1)
+        assert err.std() == pytest.approx(sigma, rel=0.03)
+
+
+@pytest.mark.parametrize("mode", ["per-pair", "per-measurement"])
+def test_chunking_the_tracks_changes_nothing(mode):
+    rng = np.random.default_rng(1)
+    tracks = rng.uniform(0, 20, (23, 15, 3))
+    times = np.arange(15) * 0.2
+    device = _device(accuracy=0.1, sigma=0.04, latency=0.15, sigma_in_motion=0.05, outlier_probability=0.1,
+                     outlier_scale=0.5, correlation_time=0.6)
+    keys = _keys(23)
+    whole = motion_ranges(ANCHORS, tracks, times, device, keys, mode)
+    parts = [motion_ranges(ANCHORS, tracks[i:i + 7], times, device, keys[i:i + 7], mode) for i in range(0, 23, 7)]
+    np.testing.assert_array_equal(np.concatenate(parts), whole)
+
+
+def test_outliers_need_a_scale():
+    with pytest.raises(ValueError, match="outlier_scale"):
+        MotionTerms(outlier_probability=0.1)
