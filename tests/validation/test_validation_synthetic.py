@@ -221,3 +221,22 @@ def test_path_verdict_with_ar1_errors_on_both_sides(monkeypatch):
     monkeypatch.setattr(_paths, "fit_line", lambda s, c, confidence: original(s, c, confidence, serial_correlation=False))
     share, n_eff = share_compatible()
     assert share < 0.5 and n_eff == n  # independent-residual bands are far too narrow
+
+
+def test_dynamic_simulation_with_the_runs_latency_predicts_its_error(tmp_path):
+    # ranges 0.3 s late at 1 m/s: each range short or long by radial speed × 0.3 s (up to 0.3 m)
+    late = validate(synthetic.write_dynamic(tmp_path, latency=0.3)).dynamic
+    modelled = validate(synthetic.write_dynamic(tmp_path, latency=0.3, model_motion={"latency": 0.3})).dynamic
+    moving = late.epochs["waypoint"] == ""
+    measured = late.epochs["measured_error"][moving].mean()
+    assert late.epochs["simulated_error"][moving].mean() < 0.5 * measured
+    assert modelled.epochs["simulated_error"][moving].mean() == pytest.approx(measured, rel=0.15)
+    # the still stop is not delayed: both sides agree there with or without latency
+    assert modelled.waypoints[0].compatible
+
+
+def test_dynamic_simulation_without_motion_terms_is_unchanged_by_the_time_series_path(tmp_path):
+    plain = validate(synthetic.write_dynamic(tmp_path)).dynamic.epochs
+    zero = validate(synthetic.write_dynamic(tmp_path, model_motion={})).dynamic.epochs
+    # motion terms all off: the same distribution, other draws (one track key, not one per epoch)
+    assert zero["simulated_error"].mean() == pytest.approx(plain["simulated_error"].mean(), rel=0.1)

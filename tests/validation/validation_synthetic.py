@@ -65,8 +65,13 @@ def route_position(t: np.ndarray) -> np.ndarray:
 
 
 def write_dynamic(folder: Path, *, sigma: float = SIGMA, model_sigma: float = SIGMA, offset: float = 0.0,
-                  model_offset: float = 0.0, seed: int = 0) -> Path:
-    """A planar dynamic run: RTK-like truth at 8 Hz, ranging rounds at 10 Hz staggered by 2 ms."""
+                  model_offset: float = 0.0, seed: int = 0, latency: float = 0.0,
+                  model_motion: dict | None = None) -> Path:
+    """A planar dynamic run: RTK-like truth at 8 Hz, ranging rounds at 10 Hz staggered by 2 ms.
+
+    ``latency`` [s]: a range stamped t is the distance at t − latency; ``model_motion``: the
+    experiment device's ``motion:`` terms.
+    """
     rng = np.random.default_rng(seed)
     truth_time = np.arange(0.0, 28.0 + 1e-9, 0.125)
     truth = route_position(truth_time)
@@ -76,11 +81,12 @@ def write_dynamic(folder: Path, *, sigma: float = SIGMA, model_sigma: float = SI
     times = (rounds[:, None] + stagger[None, :]).ravel()
     anchor_names = np.tile(list(ANCHORS), rounds.size)
     anchors = np.array([ANCHORS[a] for a in anchor_names])
-    true = np.linalg.norm(route_position(times) - anchors, axis=1)
+    true = np.linalg.norm(route_position(times - latency) - anchors, axis=1)
     measured = true + offset + rng.normal(0.0, sigma, true.size)
     pd.DataFrame({"time": times, "anchor": anchor_names, "range": measured}).to_csv(folder / "ranges.csv", index=False)
     experiment = {
-        "name": "synthetic-dynamic", "anchors": ANCHORS, "device": device(model_sigma, model_offset),
+        "name": "synthetic-dynamic", "anchors": ANCHORS,
+        "device": {**device(model_sigma, model_offset), **({} if model_motion is None else {"motion": model_motion})},
         "solver": "levenberg-marquardt", "tag_height": 1.0,
         "simulation": {"bias_realisations": 20, "seed": 2},
         "dynamic": {

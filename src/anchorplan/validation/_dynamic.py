@@ -148,6 +148,7 @@ def validate_dynamic(experiment: Experiment, setup: SolverSetup, *, drop_invalid
     route = None
     n_outside = 0
     dropped = None
+    trajectory = None
     if dynamic.measurements is not None:
         assert dynamic.trajectory is not None
         trajectory = read_trajectory(dynamic.trajectory)
@@ -177,7 +178,9 @@ def validate_dynamic(experiment: Experiment, setup: SolverSetup, *, drop_invalid
         "simulation.bias_realisations", sim.bias_realisations, float(time.size) + float(len(names)) * sim.bias_realisations * most,
         f"{time.size} epochs + {len(names)} waypoints × {sim.bias_realisations} realisations × {most} repeats",
     )
-    simulated_positions = simulate_epoch_positions(setup, experiment.device, truth, available, sim.bias_mode, stream_key(sim.seed, "epochs"))
+    simulated_positions = simulate_epoch_positions(
+        setup, experiment.device, truth, available, sim.bias_mode, stream_key(sim.seed, "epochs"), time, trajectory
+    )
     simulated_errors = position_errors(truth, simulated_positions, planar)
     measured_errors = None if measured_positions is None else position_errors(truth, measured_positions, planar)
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from anchorplan.models._device import DeviceModel
-from anchorplan.ranging import combination_keys, ideal_ranges, perturb_ranges, tag_keys
+from anchorplan.ranging import combination_keys, delayed_positions, ideal_ranges, motion_ranges, perturb_ranges, tag_keys
 from anchorplan.validation._solve import SolverSetup, position_errors, solve_epochs
 
 STREAMS = ("points", "epochs")
@@ -70,8 +70,16 @@ def simulate_epoch_positions(
     available: np.ndarray | None,
     bias_mode: str,
     key: np.uint64,
+    time: np.ndarray | None = None,
+    trajectory=None,
 ) -> np.ndarray:
     """One simulated localization per epoch, with the anchors that epoch had.
+
+    Without motion terms (``device.motion`` None) every epoch is an independent static draw
+    (its own key). With them the epochs are one time series (``ranging.motion_ranges``, one
+    track keyed ``tag_keys(key, [0])``): latency, motion σ, outliers and AR(1) errors along
+    ``time``; 'per-pair' then draws the accuracy term once per anchor for the whole run,
+    'per-measurement' per epoch (serially correlated with the correlation time).
 
     Parameters
     ----------
@@ -79,6 +87,11 @@ def simulate_epoch_positions(
         True position of each epoch (z = tag height in a planar experiment).
     available : (E, K) bool array or None
         Anchors ranged in each measured epoch (None: all).
+    time : (E,) array [s], optional
+        Epoch times, increasing; needed with motion terms.
+    trajectory : validation Trajectory, optional
+        Ground truth finer than the epochs: the delayed positions p(t − latency) are taken from
+        it (in a planar experiment z is the epochs' own, the tag height).
 
     Returns
     -------
@@ -86,7 +99,28 @@ def simulate_epoch_positions(
         NaN where the epoch has too few anchors.
     """
     points = np.asarray(truth, float)
-    ranges = perturb_ranges(ideal_ranges(setup.anchors, points), device, 1, tag_keys(key, np.arange(points.shape[0])), bias_mode)[:, 0, :]
+    if device.motion is not None and time is not None and points.shape[0] > 0:
+        ranges = _series_ranges(setup, device, points, np.asarray(time, float), trajectory, bias_mode, key)
+    else:
+        ranges = perturb_ranges(ideal_ranges(setup.anchors, points), device, 1, tag_keys(key, np.arange(points.shape[0])), bias_mode)[:, 0, :]
     if available is not None:
         ranges = np.where(available, ranges, np.nan)
     return solve_epochs(setup, ranges)
+
+
+def _series_ranges(setup: SolverSetup, device: DeviceModel, points: np.ndarray, time: np.ndarray, trajectory,
+                   bias_mode: str, key: np.uint64) -> np.ndarray:
+    """(E, K) ranges of the run as one track of the motion model."""
+    delayed = None
+    if trajectory is not None:
+        assert device.motion is not None
+        delayed = trajectory.at(time - device.motion.latency)
+        outside = ~np.all(np.isfinite(delayed), axis=1)
+        if setup.tag_height is not None:
+            delayed[:, 2] = points[:, 2]
+        # before the record starts: the epochs' own interpolation (the first segment extended)
+        if outside.any():
+            delayed[outside] = delayed_positions(points[None], time, device.motion.latency)[0][outside]
+        delayed = delayed[None]
+    return motion_ranges(setup.anchors, points[None], time, device, tag_keys(key, np.arange(1)), bias_mode,
+                         delayed=delayed)[0]
