@@ -12,6 +12,7 @@ from anchorplan.models._scenario import (
     PlaneArea,
     Scenario,
     Simulation,
+    TagMotion,
     TagRegion,
     Target,
 )
@@ -27,6 +28,7 @@ __all__ = [
     "PlaneArea",
     "Scenario",
     "Simulation",
+    "TagMotion",
     "TagRegion",
     "Target",
     "device_presets",

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import (
@@ -11,12 +11,15 @@ from pydantic import (
     Field,
     ValidationInfo,
     field_validator,
+    model_serializer,
     model_validator,
 )
 
 from anchorplan.geometry import WALLS, in_plane_axes
 from anchorplan.models._device import DeviceModel
-from anchorplan.models._types import Coordinate, Flag, Integer, Name, NonNegative, Point, PositiveMetres, Real
+from anchorplan.models._types import (
+    Coordinate, Flag, Integer, Name, NonNegative, Point, PositiveMetres, Real, without_defaults,
+)
 
 
 class _Frozen(BaseModel):
@@ -245,6 +248,33 @@ class Simulation(_Frozen):
         return values
 
 
+class TagMotion(_Frozen):
+    """Tags that move while they range: each repeat becomes one epoch along a track.
+
+    Repeat r is the epoch at t_r = r / update_rate [s]. Each tag point's track passes through
+    it at constant ``speed`` and is centred on it (the mean of the epochs' true positions is the
+    tag point), so the fused error compares the estimates with the true position at each epoch:
+    'mean-position' gives |mean_r (p̂_r − p_r)|; with ``repeats: [1]`` that is the single-epoch
+    error a moving tag sees. 'straight': along ``heading`` in the x–y plane; 'random-walk': from
+    a random heading that turns by N(0, turn²) per epoch (tracks may leave the tag region).
+    The device's ``motion`` terms (latency, motion σ, outliers, correlation time) act on it.
+    """
+
+    speed: NonNegative = Field(description="Tag speed [m/s], constant along the track.")
+    update_rate: Annotated[Real, Field(gt=0.0)] = Field(
+        default=10.0, description="Localizations per second [Hz]: epoch r is at t = r / update_rate [s]."
+    )
+    path: Literal["straight", "random-walk"] = Field(
+        default="straight", description="Track kind [-]: a straight line along heading, or a random walk."
+    )
+    heading: Real = Field(
+        default=0.0, description="Direction of straight tracks [deg], in the x–y plane, counter-clockwise from +x."
+    )
+    turn: NonNegative = Field(
+        default=30.0, description="Random walk: standard deviation of the heading change per epoch [deg]."
+    )
+
+
 class Scenario(_Frozen):
     """A design problem: the inputs of Fig. 1, validated before anything runs."""
 
@@ -252,6 +282,9 @@ class Scenario(_Frozen):
     description: str = Field(default="", description="Free text.")
     domain: Domain = Field(description="The localization domain (box).")
     tag_region: TagRegion = Field(default_factory=lambda: TagRegion(counts=(5, 5, 3)), description="Where tags are localized.")
+    motion: TagMotion | None = Field(
+        default=None, description="Tags moving while they range (speed [m/s], update rate [Hz], track kind); none: static tags."
+    )
     anchor_places: AnchorPlaces = Field(default_factory=AnchorPlaces, description="Where anchors may be mounted.")
     arrangements: tuple[Arrangement, ...] = Field(
         default_factory=lambda: (Arrangement(strategy="even-fill"),), min_length=1,
@@ -286,6 +319,10 @@ class Scenario(_Frozen):
                 reason = exc.reason if isinstance(exc, UnknownNameError) else exc.message
                 raise InputError(f"devices[{index}]", item if isinstance(item, str) else None, reason) from None
         return resolved
+
+    @model_serializer(mode="wrap")
+    def _dump_without_motion_when_static(self, handler):
+        return without_defaults(handler(self), {"motion": None})
 
     @model_validator(mode="after")
     def _inside_domain(self) -> "Scenario":

@@ -14,6 +14,7 @@ import numpy as np
 
 from anchorplan.pipeline._fusion import Fused, FusionFunction, SolveFunction
 from anchorplan.ranging import ideal_ranges, tag_keys
+from anchorplan.ranging._motion import track_ranges
 
 PerturbFunction = Callable[..., np.ndarray]
 
@@ -51,6 +52,7 @@ def evaluate_group(
     chunk_size: int,
     on_chunk: Callable[[int], None] | None = None,
     first_tag: int = 0,
+    motion=None,
 ) -> GroupOutcome:
     """Simulate one ranging group over all tag points and fuse with every evaluator.
 
@@ -74,6 +76,10 @@ def evaluate_group(
         Index of ``tag_positions[0]`` in the group's tag points: a slice of a group's tags
         draws the same numbers as the whole group does for those tags (tag ``i`` uses
         ``tag_keys(group_key, first_tag + i)``), so a group can be split across workers.
+    motion : TagMotion, optional
+        Moving tags (``scenario.motion``): the repeats are epochs along each tag point's track,
+        drawn by ``ranging._motion.track_ranges`` with the device's motion terms instead of
+        ``perturb``. None: static tags.
     """
     n_tags, n_anchors = len(tag_positions), len(anchor_positions)
     tags_per_chunk = max(1, chunk_size // max(1, n_repeats * n_anchors))
@@ -86,7 +92,11 @@ def evaluate_group(
         stop = min(n_tags, start + tags_per_chunk)
         ideal = ideal_ranges(anchor_positions, tag_positions[start:stop])
         beyond += int((ideal > device.max_modelled_range).sum())
-        ranges = perturb(ideal, device, n_repeats, keys_all[start:stop], bias_mode)
+        if motion is None:
+            ranges = perturb(ideal, device, n_repeats, keys_all[start:stop], bias_mode)
+        else:
+            ranges = track_ranges(anchor_positions, tag_positions[start:stop], device, n_repeats,
+                                  keys_all[start:stop], bias_mode, motion)
         done = 0
         for evaluator in evaluators:
             fused: Fused = evaluator.fuse(anchor_positions, ranges, evaluator.solve)

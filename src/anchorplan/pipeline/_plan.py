@@ -134,6 +134,7 @@ def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size:
             device=group.device, n_repeats=group.n_repeats, key=combination_key(seed, group.index),
             evaluators=evaluators, perturb=steps.perturb, bias_mode=sim.bias_mode, chunk_size=chunk_size,
             n_solves=planned_solves(len(tags), group.n_repeats, sim.fusion, len(sim.solvers)), finalist=finalist,
+            motion=scenario.motion,
         ))
         return len(tasks) - 1
 

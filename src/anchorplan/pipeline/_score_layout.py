@@ -125,7 +125,7 @@ def score_layout(
         index=0, group=stream, anchor_positions=anchors, tag_positions=tags, device=chosen_device,
         n_repeats=repeats, key=combination_key(int(seed), stream), evaluators=evaluators, perturb=steps.perturb,
         bias_mode=sim.bias_mode, chunk_size=chain.chunk_size or sim.chunk_size,
-        n_solves=planned_solves(len(tags), repeats, (fusion,), 1),
+        n_solves=planned_solves(len(tags), repeats, (fusion,), 1), motion=scenario.motion,
     )
     outcome = run_task(task)
     parameters = {"n_anchors": len(anchors), "device": chosen_device.name, "repeats": repeats,

@@ -66,6 +66,8 @@ class GroupTask:
     finalist : int or None
         Rank (0 = best screened) of the searched placement this task confirms; None for a
         fixed arrangement.
+    motion : TagMotion or None
+        Moving tags (the scenario's ``motion``); None: static.
     """
 
     index: int
@@ -81,6 +83,7 @@ class GroupTask:
     chunk_size: int
     n_solves: int
     finalist: int | None = None
+    motion: Any = None
 
     @property
     def outcome_keys(self) -> list[tuple[str, str]]:
@@ -96,7 +99,7 @@ def run_task(task: GroupTask, on_chunk: Callable[[int], None] | None = None, fir
     """
     return evaluate_group(
         task.anchor_positions, task.tag_positions, task.device, task.n_repeats, task.key,
-        list(task.evaluators), task.perturb, task.bias_mode, task.chunk_size, on_chunk, first_tag,
+        list(task.evaluators), task.perturb, task.bias_mode, task.chunk_size, on_chunk, first_tag, task.motion,
     )
 
 

@@ -36,6 +36,7 @@ from anchorplan.ranging._streams import (
     NOISE_SALT,
     OUTLIER_SALT,
     OUTLIER_SIZE_SALT,
+    WALK_SALT,
     standard_normal,
     unit_uniform,
 )
@@ -59,6 +60,18 @@ def _delayed_kernel(positions, times, latency):
             frac = 0.0 if span <= 0.0 else (target - times[t, j]) / span
             for c in range(3):
                 out[t, e, c] = positions[t, j, c] + frac * (positions[t, j + 1, c] - positions[t, j, c])
+    return out
+
+
+@njit(cache=True)
+def _walk_headings(keys, n_points, turn):
+    out = np.empty((keys.size, n_points))
+    for t in range(keys.size):
+        key = keys[t] ^ WALK_SALT
+        heading = 2.0 * np.pi * unit_uniform(key, np.uint64(0))
+        for e in range(n_points):
+            out[t, e] = heading
+            heading += turn * standard_normal(key, np.uint64(e + 1))
     return out
 
 
@@ -211,3 +224,59 @@ def motion_ranges(
         float(terms.outlier_probability), OUTLIER_DISTRIBUTIONS.index(terms.outlier_distribution) == 1,
         float(terms.outlier_scale), float(terms.correlation_time),
     )
+
+
+def tag_tracks(tag_positions: np.ndarray, motion, n_epochs: int, latency: float, keys: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Tracks of moving tags in a design: one per tag point, centred on it.
+
+    Epoch e is at t_e = e / f (f = ``motion.update_rate`` [Hz]); the tag moves at ``motion.speed``
+    v [m/s] with heading h_e [rad] in the x–y plane between epochs e and e + 1: constant
+    (``motion.heading``) for 'straight', h_0 ~ U(0, 2π) and h_(e+1) = h_e + N(0, turn²) for
+    'random-walk' (keyed by the tag, so tracks do not depend on chunking). The points
+    q_e = Σ_(j<e) (v/f)(cos h_j, sin h_j, 0) are shifted so that their mean is the tag point.
+
+    Parameters
+    ----------
+    tag_positions : (T, 3) array [m]
+    motion : TagMotion
+    n_epochs : int
+        Epochs E per track (the repeats).
+    latency : float
+        Range latency L [s]; before the first epoch the first segment is extended.
+    keys : (T,) uint64 array
+        The tags' random-stream keys.
+
+    Returns
+    -------
+    positions : (T, E, 3) array [m]
+        True position at each epoch.
+    delayed : (T, E, 3) array [m]
+        True position at t_e − L.
+    times : (E,) array [s]
+    """
+    tags = np.asarray(tag_positions, dtype=np.float64)
+    n_tags = tags.shape[0]
+    step = motion.speed / motion.update_rate
+    if motion.path == "straight":
+        headings = np.full((n_tags, n_epochs + 1), np.radians(motion.heading))
+    else:
+        headings = _walk_headings(np.ascontiguousarray(keys, dtype=np.uint64), n_epochs + 1, np.radians(motion.turn))
+    steps = np.stack([np.cos(headings), np.sin(headings), np.zeros_like(headings)], axis=-1) * step
+    # one point past the last epoch gives every epoch a segment to be delayed along
+    points = np.concatenate([np.zeros((n_tags, 1, 3)), np.cumsum(steps[:, :-1], axis=1)], axis=1)
+    times = np.arange(n_epochs + 1) / motion.update_rate
+    delayed = delayed_positions(points, times, latency)[:, :n_epochs]
+    points = points[:, :n_epochs]
+    # a track standing still stays exactly on its tag point (speed 0 = the static numbers)
+    shift = tags[:, None, :] - points.mean(axis=1, keepdims=True) if step > 0.0 else tags[:, None, :]
+    return points + shift, delayed + shift, times[:n_epochs]
+
+
+def track_ranges(anchor_positions: np.ndarray, tag_positions: np.ndarray, device: DeviceModel, n_epochs: int,
+                 keys: np.ndarray, bias_mode: str, motion) -> np.ndarray:
+    """Ranges (T, E, K) [m] of tags moving along :func:`tag_tracks` (a design with ``motion:``)."""
+    latency = device.motion.latency if device.motion is not None else 0.0
+    positions, delayed, times = tag_tracks(tag_positions, motion, n_epochs, latency, keys)
+    speeds = np.full(positions.shape[:2], float(motion.speed))
+    return motion_ranges(anchor_positions, positions, times, device, keys, bias_mode, speeds, delayed)

@@ -27,6 +27,8 @@ TAG_SALT = np.uint64(0xA4093822299F31D0)
 ACCURACY_SERIES_SALT = np.uint64(0x082EFA98EC4E6C89)
 OUTLIER_SALT = np.uint64(0x452821E638D01377)
 OUTLIER_SIZE_SALT = np.uint64(0xBE5466CF34E90C6C)
+#: Random-walk tracks of moving tags in a design (ranging._motion.tag_tracks).
+WALK_SALT = np.uint64(0xC0AC29B7C97C50DD)
 
 
 @njit(cache=True, inline="always")
