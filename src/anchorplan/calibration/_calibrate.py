@@ -74,6 +74,7 @@ class CalibrationResult:
             sigma=tuple(float(s) for s in fit.sigma),
             bias_offset=fit.bias_offset.value,
             bias_scale=fit.bias_scale.value,
+            accuracy_samples=fit.accuracy_samples or None,
             source=f"anchorplan calibrate {Path(self.measurements.source).name}".strip(),
             calibration=self.report(condition),
         )
@@ -91,6 +92,7 @@ class CalibrationResult:
             "bias_offset": fit.bias_offset.as_dict(),
             "bias_scale": fit.bias_scale.as_dict(),
             "accuracy": fit.accuracy.as_dict(),
+            "accuracy_distribution": fit.accuracy_fit.as_dict(),
             "sigma": [
                 {
                     "bin": [b.low, b.high],

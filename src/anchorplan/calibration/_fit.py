@@ -25,12 +25,13 @@ which is exactly what the simulator draws (``anchorplan.ranging.perturb_ranges``
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import stats
 
 from anchorplan._errors import InputError
+from anchorplan.calibration._accuracy_gof import AccuracyFit, accuracy_goodness_of_fit
 from anchorplan.calibration._measurements import RangeMeasurements
 from anchorplan.calibration._outliers import DEFAULT_THRESHOLD, OutlierReport, reject_outliers
 
@@ -112,6 +113,11 @@ class ConditionFit:
         Smallest and largest true distance [m].
     confidence : float
         Confidence level of every interval [-].
+    point_residuals : (n_points,) array [m]
+        Point means minus the bias line: the accuracy term plus the repeatability left in
+        each mean.
+    noise_of_means : float
+        Variance of that repeatability, mean(σ(d_g)² / n_g) [m²].
     """
 
     condition: str
@@ -126,6 +132,25 @@ class ConditionFit:
     sigma_bins: tuple[SigmaBin, ...]
     distance_span: tuple[float, float]
     confidence: float
+    point_residuals: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    noise_of_means: float = 0.0
+
+    @property
+    def accuracy_fit(self) -> AccuracyFit:
+        """Which accuracy distribution fits the point means (``calibration._accuracy_gof``)."""
+        return accuracy_goodness_of_fit(self.point_residuals, self.accuracy.value, math.sqrt(self.noise_of_means))
+
+    @property
+    def accuracy_samples(self) -> tuple[float, ...]:
+        """Samples [m] for ``accuracy_distribution: empirical``: the point residuals x_g scaled
+        by sqrt((A²/3) / mean(x_g²)), so that their mean square is the accuracy variance A²/3
+        (as for 'uniform' and 'normal'): like A they leave out the repeatability left in the
+        means (``noise_of_means``), which the simulator adds itself. Rounded to 10 µm."""
+        x = np.asarray(self.point_residuals, dtype=float)
+        total = float(np.mean(x**2)) if x.size else 0.0
+        target = self.accuracy.value**2 / 3.0
+        shrink = math.sqrt(target / total) if total > 0.0 and np.isfinite(target) else 0.0
+        return tuple(float(v) for v in np.round(x * shrink, 5))
 
     @property
     def bin_edges(self) -> tuple[float, ...]:
@@ -313,4 +338,6 @@ def fit_condition(
         sigma_bins=sigma_bins,
         distance_span=(float(distances.min()), float(distances.max())),
         confidence=confidence,
+        point_residuals=residuals,
+        noise_of_means=noise_of_means,
     )

@@ -120,6 +120,7 @@ def _print_calibration(result, study) -> None:
                           f"{_fmt(b.sigma.low, 100, 2)} … {_fmt(b.sigma.high, 100, 2)}{note}")
         console.print(table)
         console.print(f"outliers: {fit.outliers.n_dropped} of {fit.outliers.keep.size} ranges dropped — {escape(fit.outliers.reason)}")
+        console.print(escape(fit.accuracy_fit.sentence()) + " — the device file holds accuracy_samples for 'empirical'")
     if study is None:
         return
     console.rule("[bold]how few measurements are enough[/]")
