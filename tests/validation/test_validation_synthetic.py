@@ -240,3 +240,15 @@ def test_dynamic_simulation_without_motion_terms_is_unchanged_by_the_time_series
     zero = validate(synthetic.write_dynamic(tmp_path, model_motion={})).dynamic.epochs
     # motion terms all off: the same distribution, other draws (one track key, not one per epoch)
     assert zero["simulated_error"].mean() == pytest.approx(plain["simulated_error"].mean(), rel=0.1)
+
+
+def test_dynamic_simulation_with_a_correlation_time_has_correlated_errors_along_the_run(tmp_path):
+    def lag1(model_motion):
+        epochs = validate(synthetic.write_dynamic(tmp_path, model_motion=model_motion)).dynamic.epochs
+        moving = epochs[epochs["waypoint"] == ""]
+        dx = (moving["simulated_x"] - moving["true_x"]).to_numpy()
+        return np.corrcoef(dx[:-1], dx[1:])[0, 1]
+
+    # epochs 0.1 s apart: range errors with ρ = exp(−0.1 / 1.0) = 0.90 carry into the positions
+    assert abs(lag1({})) < 0.2
+    assert lag1({"correlation_time": 1.0}) > 0.75

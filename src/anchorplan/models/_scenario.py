@@ -255,7 +255,8 @@ class TagMotion(_Frozen):
     it at constant ``speed`` and is centred on it (the mean of the epochs' true positions is the
     tag point), so the fused error compares the estimates with the true position at each epoch:
     'mean-position' gives |mean_r (p̂_r − p_r)|; with ``repeats: [1]`` that is the single-epoch
-    error a moving tag sees. 'straight': along ``heading`` in the x–y plane; 'random-walk': from
+    error a moving tag sees ('mean-range' averages the ranges along the track and compares
+    the one solve with the tag point, the track's centre). 'straight': along ``heading`` in the x–y plane; 'random-walk': from
     a random heading that turns by N(0, turn²) per epoch (tracks may leave the tag region).
     The device's ``motion`` terms (latency, motion σ, outliers, correlation time) act on it.
     """
