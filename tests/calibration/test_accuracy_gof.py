@@ -57,3 +57,22 @@ def test_calibrate_writes_samples_that_reproduce_the_accuracy_term():
     empirical = device.model_copy(update={"accuracy_distribution": "empirical"})
     assert empirical.accuracy_distribution == "empirical"
     assert result.report("all")["accuracy_distribution"]["best"] == "uniform"
+
+
+def test_calibrate_command_names_the_fitting_distribution(tmp_path):
+    import pandas as pd
+    from typer.testing import CliRunner
+
+    from anchorplan.frontends.cli import app
+    from anchorplan.models import load_device_file
+
+    rng = np.random.default_rng(5)
+    data = _ranges(rng.normal(0.0, 0.05, 150), 10, 6)
+    csv = tmp_path / "ranges.csv"
+    pd.DataFrame({"true_distance": data.true_distance, "range": data.range}).to_csv(csv, index=False)
+    out = tmp_path / "dev.yaml"
+    run = CliRunner().invoke(app, ["calibrate", str(csv), "--out", str(out), "--subsets", "2", "--no-figures"])
+    assert run.exit_code == 0, run.output
+    assert "accuracy distribution: normal fits best" in " ".join(run.output.split())
+    device = load_device_file(out)
+    assert device.accuracy_distribution == "uniform" and len(device.accuracy_samples) == 150
