@@ -133,3 +133,10 @@ def test_chunking_the_tracks_changes_nothing(mode):
 def test_outliers_need_a_scale():
     with pytest.raises(ValueError, match="outlier_scale"):
         MotionTerms(outlier_probability=0.1)
+
+
+def test_every_stream_salt_is_distinct():
+    from anchorplan.ranging import _streams
+
+    salts = {name: int(getattr(_streams, name)) for name in dir(_streams) if name.endswith("_SALT")}
+    assert len(salts) >= 7 and len(set(salts.values())) == len(salts), salts

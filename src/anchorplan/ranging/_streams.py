@@ -23,12 +23,13 @@ _TO_UNIT = 1.0 / 9007199254740992.0  # 2**-53
 BIAS_SALT = np.uint64(0x243F6A8885A308D3)
 NOISE_SALT = np.uint64(0x13198A2E03707344)
 TAG_SALT = np.uint64(0xA4093822299F31D0)
-#: Time series (ranging._motion): the serially correlated accuracy term, outlier occurrence, outlier size.
-ACCURACY_SERIES_SALT = np.uint64(0x082EFA98EC4E6C89)
-OUTLIER_SALT = np.uint64(0x452821E638D01377)
-OUTLIER_SIZE_SALT = np.uint64(0xBE5466CF34E90C6C)
-#: Random-walk tracks of moving tags in a design (ranging._motion.tag_tracks).
-WALK_SALT = np.uint64(0xC0AC29B7C97C50DD)
+#: Time series (ranging._motion): the serially correlated accuracy term, outlier occurrence,
+#: outlier size, random-walk tracks. Fractional bits of √2, √3, √5, √7 (SHA-512's initial
+#: values), away from the π digits the other purposes take one after another.
+ACCURACY_SERIES_SALT = np.uint64(0x6A09E667F3BCC908)
+OUTLIER_SALT = np.uint64(0xBB67AE8584CAA73B)
+OUTLIER_SIZE_SALT = np.uint64(0x3C6EF372FE94F82B)
+WALK_SALT = np.uint64(0xA54FF53A5F1D36F1)
 
 
 @njit(cache=True, inline="always")
