@@ -1,6 +1,6 @@
 """Validated value objects: scenario, domain, device, target, energy (pydantic, frozen)."""
 
-from anchorplan.models._device import DeviceModel, load_device_file
+from anchorplan.models._device import DeviceModel, MotionTerms, load_device_file
 from anchorplan.models._examples import example_names, example_text, load_scenario
 from anchorplan.models._presets import device_presets, get_device_preset
 from anchorplan.models._scenario import (
@@ -12,6 +12,7 @@ from anchorplan.models._scenario import (
     PlaneArea,
     Scenario,
     Simulation,
+    TagMotion,
     TagRegion,
     Target,
 )
@@ -23,9 +24,11 @@ __all__ = [
     "DeviceModel",
     "Domain",
     "Energy",
+    "MotionTerms",
     "PlaneArea",
     "Scenario",
     "Simulation",
+    "TagMotion",
     "TagRegion",
     "Target",
     "device_presets",

@@ -21,6 +21,7 @@ from anchorplan.environment import PathEffects
 from anchorplan.positioning._mask import MIN_USABLE_3D
 from anchorplan.pipeline._fusion import Fused, FusionFunction, SolveFunction
 from anchorplan.ranging import ideal_ranges, ranges_through_walls, tag_keys
+from anchorplan.ranging._motion import track_ranges
 
 PerturbFunction = Callable[..., np.ndarray]
 
@@ -46,6 +47,23 @@ class GroupOutcome:
     extra: dict[str, float] = field(default_factory=dict)
 
 
+class _TrackDraw:
+    """``perturb``'s signature for moving tags: the repeats are epochs along each tag point's track.
+
+    The wall model calls its draw with a subset of a chunk's tags (those crossing a stand-in
+    material); the tags' stream keys say which rows they are, so the tracks are those tags' own.
+    """
+
+    def __init__(self, anchor_positions: np.ndarray, tag_positions: np.ndarray, keys: np.ndarray, motion) -> None:
+        self.anchor_positions, self.tag_positions, self.motion = anchor_positions, tag_positions, motion
+        self.rows = {int(key): row for row, key in enumerate(keys)}
+
+    def __call__(self, ideal: np.ndarray, device, n_repeats: int, keys: np.ndarray, bias_mode: str) -> np.ndarray:
+        rows = np.fromiter((self.rows[int(key)] for key in keys), dtype=np.intp, count=len(keys))
+        return track_ranges(self.anchor_positions, self.tag_positions[rows], device, n_repeats, keys, bias_mode,
+                            self.motion)
+
+
 def evaluate_group(
     anchor_positions: np.ndarray,
     tag_positions: np.ndarray,
@@ -60,6 +78,7 @@ def evaluate_group(
     first_tag: int = 0,
     environment=None,
     stand_ins: tuple = (),
+    motion=None,
 ) -> GroupOutcome:
     """Simulate one ranging group over all tag points and fuse with every evaluator.
 
@@ -88,6 +107,11 @@ def evaluate_group(
     stand_ins : tuple of DeviceModel
         Device models of the environment's calibrated NLOS conditions (``PathEffects.condition_device``
         indexes them).
+    motion : TagMotion, optional
+        Moving tags (``scenario.motion``): the repeats are epochs along each tag point's track,
+        drawn by ``ranging._motion.track_ranges`` with the device's motion terms instead of
+        ``perturb``; walls and obstacles are then taken at the track's centre, the tag point.
+        None: static tags.
     """
     n_tags, n_anchors = len(tag_positions), len(anchor_positions)
     tags_per_chunk = max(1, chunk_size // max(1, n_repeats * n_anchors))
@@ -101,13 +125,14 @@ def evaluate_group(
         ideal = ideal_ranges(anchor_positions, tag_positions[start:stop])
         beyond += int((ideal > device.max_modelled_range).sum())
         keys = keys_all[start:stop]
+        draw = perturb if motion is None else _TrackDraw(anchor_positions, tag_positions[start:stop], keys, motion)
         effects = None if environment is None else environment.path_effects(anchor_positions, tag_positions[start:stop])
         if (effects is None or effects.is_clear) and not device.has_range_limits:
-            ranges = perturb(ideal, device, n_repeats, keys, bias_mode)
+            ranges = draw(ideal, device, n_repeats, keys, bias_mode)
         else:
             if effects is None:
                 effects = PathEffects.none(*ideal.shape)
-            ranges = ranges_through_walls(ideal, device, n_repeats, keys, bias_mode, effects, perturb, stand_ins)
+            ranges = ranges_through_walls(ideal, device, n_repeats, keys, bias_mode, effects, draw, stand_ins)
             # a tag with fewer usable anchors than a 3-D solve needs is a failed localization
             # whatever its ranges: no solver is asked to try
             unlocalizable = (~np.isnan(ranges).any(axis=1)).sum(axis=1) < MIN_USABLE_3D

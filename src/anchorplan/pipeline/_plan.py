@@ -169,6 +169,7 @@ def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size:
             evaluators=evaluators, perturb=steps.perturb, bias_mode=sim.bias_mode, chunk_size=chunk_size,
             n_solves=planned_solves(len(tags), group.n_repeats, sim.fusion, len(sim.solvers)), finalist=finalist,
             environment=environment, stand_ins=stand_ins,
+            motion=scenario.motion,
         ))
         return len(tasks) - 1
 

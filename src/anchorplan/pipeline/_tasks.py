@@ -70,6 +70,8 @@ class GroupTask:
         Walls and obstacles the ranges pass through (none for a box: nothing crossed).
     stand_ins : tuple of DeviceModel
         The environment's stand-in device models (calibrated NLOS conditions of materials).
+    motion : TagMotion or None
+        Moving tags (the scenario's ``motion``); None: static.
     """
 
     index: int
@@ -87,6 +89,7 @@ class GroupTask:
     finalist: int | None = None
     environment: Any = None
     stand_ins: tuple = ()
+    motion: Any = None
 
     @property
     def outcome_keys(self) -> list[tuple[str, str]]:
@@ -103,7 +106,7 @@ def run_task(task: GroupTask, on_chunk: Callable[[int], None] | None = None, fir
     return evaluate_group(
         task.anchor_positions, task.tag_positions, task.device, task.n_repeats, task.key,
         list(task.evaluators), task.perturb, task.bias_mode, task.chunk_size, on_chunk, first_tag,
-        task.environment, task.stand_ins,
+        task.environment, task.stand_ins, task.motion,
     )
 
 

@@ -24,6 +24,13 @@ BIAS_SALT = np.uint64(0x243F6A8885A308D3)
 NOISE_SALT = np.uint64(0x13198A2E03707344)
 TAG_SALT = np.uint64(0xA4093822299F31D0)
 WALL_SALT = np.uint64(0x082EFA98EC4E6C89)  # the added σ of walls and obstacles crossed
+#: Time series (ranging._motion): the serially correlated accuracy term, outlier occurrence,
+#: outlier size, random-walk tracks. Fractional bits of √2, √3, √5, √7 (SHA-512's initial
+#: values), away from the π digits the other purposes take one after another.
+ACCURACY_SERIES_SALT = np.uint64(0x6A09E667F3BCC908)
+OUTLIER_SALT = np.uint64(0xBB67AE8584CAA73B)
+OUTLIER_SIZE_SALT = np.uint64(0x3C6EF372FE94F82B)
+WALK_SALT = np.uint64(0xA54FF53A5F1D36F1)
 
 
 @njit(cache=True, inline="always")
