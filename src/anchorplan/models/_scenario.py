@@ -324,8 +324,9 @@ class Scenario(_Frozen):
 
     @model_serializer(mode="wrap")
     def _omit_unused_environment(self, handler: Any) -> Any:
-        # the unused one of domain / site is left out, so a box scenario dumps as it always did
-        data = handler(self)
+        # the unused one of domain / site, and motion for static tags, are left out, so a box
+        # scenario of static tags dumps as it always did
+        data = without_defaults(handler(self), {"motion": None})
         if isinstance(data, dict):
             for name in ("domain", "site"):
                 if data.get(name, 0) is None:
@@ -379,10 +380,6 @@ class Scenario(_Frozen):
                 reason = exc.reason if isinstance(exc, UnknownNameError) else exc.message
                 raise InputError(f"devices[{index}]", item if isinstance(item, str) else None, reason) from None
         return resolved
-
-    @model_serializer(mode="wrap")
-    def _dump_without_motion_when_static(self, handler):
-        return without_defaults(handler(self), {"motion": None})
 
     @model_validator(mode="after")
     def _inside_domain(self) -> "Scenario":
