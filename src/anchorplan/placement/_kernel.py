@@ -211,7 +211,8 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
         for i in range(n_p):
             p = start + i
             acc[:n_fields, :nt] = 0.0
-            count[:nt] = 0.0
+            if has_mask:
+                count[:nt] = 0.0
             for k in range(n_k):
                 a = index_sets[p, k]
                 for f in range(n_fields):
@@ -297,15 +298,14 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
             total = 0.0
             for t in range(nt):
                 value = tm[t]
-                if failed[t]:
+                if has_mask and failed[t]:
                     n_fail[p] += 1
                     if per_tag:
                         tag_mean[p, t0 + t] = math.inf
                     continue
                 flat = coplanar[p]
-                nx, ny, nz = normal[i, 0], normal[i, 1], normal[i, 2]
-                ox, oy, oz = origin[i, 0], origin[i, 1], origin[i, 2]
-                if has_mask and count[t] < n_k - 0.5:
+                own = has_mask and count[t] < n_k - 0.5
+                if own:
                     # Only some anchors reach this tag: the mirror is through their own plane.
                     c = 0
                     for k in range(n_k):
@@ -318,6 +318,9 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
                         flat = math.sqrt(smallest / c) <= tolerance
                 mirror = 0.0
                 if flat:
+                    if not own:
+                        nx, ny, nz = normal[i, 0], normal[i, 1], normal[i, 2]
+                        ox, oy, oz = origin[i, 0], origin[i, 1], origin[i, 2]
                     g = t0 + t
                     height = nx * (tags[g, 0] - ox) + ny * (tags[g, 1] - oy) + nz * (tags[g, 2] - oz)
                     mirror = 2.0 * abs(height)
