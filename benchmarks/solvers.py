@@ -9,14 +9,26 @@ separately. Timings are the best of ``--repeats`` runs (wall clock), because the
 shared.
 
 Run ``python benchmarks/solvers.py`` (full) or ``python benchmarks/solvers.py --quick``.
+
+``--against REV`` also loads the positioning package as it was at git revision ``REV`` (copied
+to a temporary package, compiled there) and times it on the same problems, alternating runs
+with the current code, then prints the current / baseline throughput ratios (e.g. the cost of
+the anchor-mask checks on problems without NaN, or a refactor's). ``--robust`` adds the robust
+Levenberg–Marquardt variants and prints their throughput as a fraction of plain LM's, timed in
+alternation in the same run.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import platform
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 from dataclasses import dataclass
 
 import numba
@@ -33,6 +45,7 @@ METHODS = (
     ("gauss-newton", {}),
     ("nelder-mead", {}),
 )
+ROBUST: tuple[tuple[str, dict], ...] = ()
 WORSE_RELATIVE = 1e-6
 WORSE_ABSOLUTE = 1e-9
 BASIN_DISTANCE = 0.01
@@ -161,6 +174,61 @@ def report(n_anchors, anchors, rows, scipy_row, scipy_positions, points_common, 
         )
 
 
+def load_baseline(revision: str):
+    """``locate`` of the positioning package at git ``revision``, as a separate package."""
+    root = Path(__file__).resolve().parent.parent
+    folder = Path(tempfile.mkdtemp(prefix="anchorplan_baseline_"))
+    package = folder / "anchorplan_baseline_positioning"
+    package.mkdir()
+    listing = subprocess.run(["git", "ls-tree", "--name-only", revision, "src/anchorplan/positioning/"],
+                             cwd=root, check=True, capture_output=True, text=True).stdout.split()
+    for path in listing:
+        if path.endswith(".py"):
+            text = subprocess.run(["git", "show", f"{revision}:{path}"], cwd=root, check=True,
+                                  capture_output=True, text=True).stdout
+            (package / Path(path).name).write_text(text.replace("anchorplan.positioning", package.name))
+    sys.path.insert(0, str(folder))
+    return importlib.import_module(package.name).locate
+
+
+def alternate_times(first, second, repeats: int) -> tuple[float, float]:
+    """Best wall-clock seconds of two functions, run in alternation (drift hits both alike)."""
+    best_first = best_second = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        first()
+        best_first = min(best_first, time.perf_counter() - start)
+        start = time.perf_counter()
+        second()
+        best_second = min(best_second, time.perf_counter() - start)
+    return best_first, best_second
+
+
+def compare_with_baseline(baseline_locate, anchors, ranges, repeats: int) -> None:
+    """Current / baseline throughput per method on the same problems (no NaN)."""
+    for name, options in METHODS:
+        label = name + ("  +multistart" if options.get("multistart") else "")
+        baseline_locate(anchors, ranges[:64], name, **options)  # compile
+        current, baseline = alternate_times(
+            lambda: locate(anchors, ranges, name, **options),
+            lambda: baseline_locate(anchors, ranges, name, **options),
+            repeats,
+        )
+        print(f"  {label:<32} current / baseline throughput {baseline / current:6.3f}"
+              f"  ({len(ranges) / current:,.0f} vs {len(ranges) / baseline:,.0f} solves/s)")
+
+
+def compare_robust(anchors, ranges, repeats: int) -> None:
+    """Robust variants' throughput as a fraction of plain LM's (same problems, alternating runs)."""
+    plain = lambda: locate(anchors, ranges, "levenberg-marquardt")  # noqa: E731
+    for name, options in ROBUST:
+        locate(anchors, ranges[:64], name, **options)  # compile
+        robust_time, plain_time = alternate_times(lambda: locate(anchors, ranges, name, **options), plain, repeats)
+        label = name + "".join(f" {k}={v}" for k, v in options.items())
+        print(f"  {label:<44} {len(ranges) / robust_time:>11,.0f} solves/s = {plain_time / robust_time:6.1%}"
+              f" of plain LM ({len(ranges) / plain_time:,.0f})")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="small sizes, for a smoke test")
@@ -168,6 +236,9 @@ def main() -> None:
     parser.add_argument("--problems", type=int, help="problems per anchorplan solver (default 1e6, quick 2e4)")
     parser.add_argument("--scipy-problems", type=int, help="problems in the scipy loop (default 2000, quick 200)")
     parser.add_argument("--repeats", type=int, help="timing repeats, best kept (default 3, quick 1)")
+    parser.add_argument("--against", metavar="REV", help="also time the positioning package at git revision REV")
+    parser.add_argument("--robust", action="store_true", help="time the robust LM variants against plain LM")
+    parser.add_argument("--only-ratios", action="store_true", help="skip the scipy comparison table")
     args = parser.parse_args()
     n_problems = args.problems or (20_000 if args.quick else 1_000_000)
     n_common = args.scipy_problems or (200 if args.quick else 2_000)
@@ -183,8 +254,17 @@ def main() -> None:
         " seconds (what an unshared machine would give); solves/s = wall clock, best of the repeats"
     )
     rng = np.random.default_rng(args.seed)
+    baseline_locate = load_baseline(args.against) if args.against else None
     for n_anchors in ANCHOR_COUNTS:
         anchors, points, ranges = make_problems(n_anchors, n_problems, rng)
+        if baseline_locate is not None:
+            print(f"\nK = {n_anchors}: current code against {args.against} ({n_problems:,} problems, best of {repeats})")
+            compare_with_baseline(baseline_locate, anchors, ranges, repeats)
+        if args.robust:
+            print(f"\nK = {n_anchors}: robust variants against plain LM ({n_problems:,} problems, best of {repeats})")
+            compare_robust(anchors, ranges, repeats)
+        if args.only_ratios:
+            continue
         starts = initial_positions(anchors, ranges[:n_common])
         scipy_row, scipy_positions = run_scipy(anchors, ranges[:n_common], starts)
         rows = [run_method(name, options, anchors, ranges, points, n_common, repeats) for name, options in METHODS]

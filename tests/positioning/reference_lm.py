@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from anchorplan.positioning._least_squares import (
+from anchorplan.positioning._lsq_common import (
     DAMPING_FLOOR,
     GTOL,
     INITIAL_DAMPING,

@@ -34,7 +34,10 @@ def test_leading_batch_shape_is_kept(solver, rng):
     for field in ("converged", "iterations", "cost"):
         assert getattr(result, field).shape == (4, 3, 5)
     np.testing.assert_array_equal(result.positions, positions)
-    np.testing.assert_allclose(result.cost, range_cost(anchors, ranges, positions), rtol=1e-9, atol=1e-15)
+    flat = locate(anchors, ranges.reshape(-1, 7), solver, full_output=True)
+    np.testing.assert_array_equal(result.cost.reshape(-1), flat.cost)
+    if not solver.startswith("levenberg-marquardt-"):  # robust costs, or over the kept anchors: elsewhere
+        np.testing.assert_allclose(result.cost, range_cost(anchors, ranges, positions), rtol=1e-9, atol=1e-15)
 
 
 def test_single_problem_and_empty_batch(rng):

@@ -17,6 +17,13 @@ TIGHT = {
     "levenberg-marquardt": {},
 }
 TOLERANCE = {"nelder-mead": 1e-6, "gauss-newton": 1e-6, "levenberg-marquardt": 1e-6}
+# The robust and rejecting variants use LM's stopping rule; on noise-free ranges every loss has
+# its minimum at the truth.
+for _name in SOLVER_NAMES:
+    TIGHT.setdefault(_name, {})
+    TOLERANCE.setdefault(_name, 1e-6)
+ROBUST_COST = {"levenberg-marquardt-huber", "levenberg-marquardt-soft-l1", "levenberg-marquardt-cauchy"}
+"""Solvers whose ``cost`` is a robust objective rather than Σ e² (all robust losses equal it at zero residuals)."""
 
 
 def perturbed_starts(points: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -92,6 +99,8 @@ def test_coplanar_anchors_without_bounds_give_either_mirror(solver, rng):
 
 @pytest.mark.parametrize("solver", SOLVER_NAMES)
 def test_noisy_ranges_reach_the_least_squares_optimum(solver, rng):
+    if solver in ROBUST_COST:
+        pytest.skip("a robust loss has another optimum (tests/positioning/test_robust_solvers.py)")
     anchors = LAYOUTS["walls"](8, rng)
     points = tag_points(200, rng)
     ranges = noisy_ranges(anchors, points, rng)

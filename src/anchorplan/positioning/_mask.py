@@ -14,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+from numba import njit
 
 MIN_USABLE_3D = 4
 """Usable (non-NaN) ranges a 3-D solve needs; fewer leave the position undetermined (unlocalizable)."""
@@ -56,7 +57,11 @@ def unlocalizable_mask(ranges: np.ndarray, bounds: np.ndarray | None) -> np.ndar
 
 
 def by_usable_pattern(
-    anchors: np.ndarray, ranges: np.ndarray, rule: Callable[..., np.ndarray], *rows: np.ndarray
+    anchors: np.ndarray,
+    ranges: np.ndarray,
+    rule: Callable[..., np.ndarray],
+    *rows: np.ndarray,
+    complete_answer: np.ndarray | None = None,
 ) -> np.ndarray:
     """``rule(anchors, ranges, *rows)`` per problem, on its usable (non-NaN) anchors only.
 
@@ -70,6 +75,10 @@ def by_usable_pattern(
         (a row's answer must not depend on the others in its call).
     *rows : (M, ...) arrays
         Per-problem inputs passed along (e.g. positions to mirror).
+    complete_answer : (M, 3) array, optional
+        ``rule`` already applied to every row with all anchors, for a rule whose answer is NaN
+        exactly where a range is NaN (the linear start): the NaN rows are the masked ones, and
+        no separate scan of the ranges is needed.
 
     Returns
     -------
@@ -77,14 +86,21 @@ def by_usable_pattern(
         Rows without NaN come from one call with all anchors (exactly as without masks); rows
         with NaN from one call per usable-anchor pattern; a row with no usable range is NaN.
     """
+    if complete_answer is not None:
+        partial = np.isnan(complete_answer[:, 0])
+        if not partial.any():
+            return complete_answer
+        out = complete_answer.copy()
+        out[partial] = np.nan
+    else:
+        if not has_nan(ranges):
+            return rule(anchors, ranges, *rows)
+        partial = np.isnan(ranges).any(axis=1)
+        out = np.full((ranges.shape[0], 3), np.nan)
+        complete = np.flatnonzero(~partial)
+        if complete.size:
+            out[complete] = rule(anchors, np.ascontiguousarray(ranges[complete]), *(r[complete] for r in rows))
     usable = ~np.isnan(ranges)
-    partial = ~usable.all(axis=1)
-    if not partial.any():
-        return rule(anchors, ranges, *rows)
-    out = np.full((ranges.shape[0], 3), np.nan)
-    complete = np.flatnonzero(~partial)
-    if complete.size:
-        out[complete] = rule(anchors, np.ascontiguousarray(ranges[complete]), *(r[complete] for r in rows))
     partial_rows = np.flatnonzero(partial)
     patterns, which = np.unique(usable[partial_rows], axis=0, return_inverse=True)
     which = which.ravel()
@@ -95,3 +111,29 @@ def by_usable_pattern(
         subset = np.ascontiguousarray(ranges[np.ix_(members, pattern)])
         out[members] = rule(np.ascontiguousarray(anchors[pattern]), subset, *(r[members] for r in rows))
     return out
+
+
+@njit(cache=True)
+def usable_count(ranges: np.ndarray, i: int) -> int:
+    """Non-NaN ranges of problem i (compiled; the kernels' unlocalizable test)."""
+    count = 0
+    for k in range(ranges.shape[1]):
+        count += ranges[i, k] == ranges[i, k]
+    return count
+
+
+@njit(cache=True)
+def write_unlocalizable(i, positions, converged, iterations, costs, unlocalizable):
+    """A kernel's answer for an unlocalizable problem i: NaN position and cost, not converged, 0 iterations."""
+    positions[i, 0] = np.nan
+    positions[i, 1] = np.nan
+    positions[i, 2] = np.nan
+    converged[i] = False
+    iterations[i] = 0
+    costs[i] = np.nan
+    unlocalizable[i] = True
+
+
+def has_nan(values: np.ndarray) -> bool:
+    """Whether any value is NaN; one vectorised sum (the values are finite or NaN, never ±inf)."""
+    return bool(np.isnan(np.sum(values)))

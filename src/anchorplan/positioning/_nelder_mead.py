@@ -36,8 +36,8 @@ from numba import njit, prange
 from anchorplan._errors import UnknownNameError
 from anchorplan.positioning._cost import point_cost
 from anchorplan.positioning._multistart import mirror_multistart
-from anchorplan.positioning._result import LocateResult, mark_unlocalizable
-from anchorplan.positioning._mask import unlocalizable_mask
+from anchorplan.positioning._result import LocateResult
+from anchorplan.positioning._mask import required_anchors, usable_count, write_unlocalizable
 from anchorplan.positioning._validate import as_flat_problems
 
 N_VERTICES = 4
@@ -352,14 +352,15 @@ def _nelder_mead_kernel(
     zdelt,
     fminsearch,
     table,
-    skip,
+    min_usable,
     positions,
     converged,
     iterations,
     evaluations,
     costs,
+    unlocalizable,
 ):
-    """One simplex search per problem (``_solve_one``); ``skip[i]`` (unlocalizable) are left to the caller."""
+    """One simplex search per problem (``_solve_one``); fewer than ``min_usable`` non-NaN ranges: unlocalizable."""
     n_problems = ranges.shape[0]
     n_chunks = (n_problems + CHUNK - 1) // CHUNK
     for chunk in prange(n_chunks):
@@ -369,7 +370,8 @@ def _nelder_mead_kernel(
         scratch_f = np.empty(N_VERTICES)
         point = np.empty(3)
         for i in range(chunk * CHUNK, min(n_problems, (chunk + 1) * CHUNK)):
-            if skip[i]:
+            if usable_count(ranges, i) < min_usable:
+                write_unlocalizable(i, positions, converged, iterations, costs, unlocalizable)
                 evaluations[i] = 0
                 continue
             cost, count, nfev, success = _solve_one(
@@ -505,7 +507,7 @@ def nelder_mead_with_evaluations(
     costs = np.empty(n_problems)
     has_bounds = bounds is not None
     box = bounds if has_bounds else np.zeros((2, 3))
-    skip = unlocalizable_mask(ranges, bounds)
+    unlocalizable = np.zeros(n_problems, dtype=np.bool_)
     _nelder_mead_kernel(
         anchors,
         ranges,
@@ -521,11 +523,12 @@ def nelder_mead_with_evaluations(
         float(zero_step),
         variant == "fminsearch",
         argsort_table(),
-        skip,
+        required_anchors(bounds),
         positions,
         converged,
         iterations,
         evaluations,
         costs,
+        unlocalizable,
     )
-    return mark_unlocalizable(LocateResult(positions, converged, iterations, costs), skip), evaluations
+    return LocateResult(positions, converged, iterations, costs, unlocalizable), evaluations

@@ -9,11 +9,21 @@ from anchorplan._errors import UnknownNameError
 from anchorplan.positioning._least_squares import gauss_newton, levenberg_marquardt
 from anchorplan.positioning._nelder_mead import nelder_mead
 from anchorplan.positioning._plugin import Solver, load_plugin, wrap_plugin
+from anchorplan.positioning._reject import levenberg_marquardt_reject
+from anchorplan.positioning._robust import (
+    levenberg_marquardt_cauchy,
+    levenberg_marquardt_huber,
+    levenberg_marquardt_soft_l1,
+)
 
 SOLVERS: dict[str, Solver] = {
     "nelder-mead": nelder_mead,
     "gauss-newton": gauss_newton,
     "levenberg-marquardt": levenberg_marquardt,
+    "levenberg-marquardt-huber": levenberg_marquardt_huber,
+    "levenberg-marquardt-soft-l1": levenberg_marquardt_soft_l1,
+    "levenberg-marquardt-cauchy": levenberg_marquardt_cauchy,
+    "levenberg-marquardt-reject": levenberg_marquardt_reject,
 }
 DEFAULT_SOLVER = "levenberg-marquardt"
 

@@ -229,7 +229,11 @@ def initial_positions(
     box = as_bounds(bounds)
     flat = values.reshape(-1, anchors.shape[0])
     if method == "linear":
-        start = by_usable_pattern(anchors, flat, lambda a, r: _linear_start(a, r, box, rank_tolerance))
+        def linear(subset_anchors: np.ndarray, subset_ranges: np.ndarray) -> np.ndarray:
+            return _linear_start(subset_anchors, subset_ranges, box, rank_tolerance)
+
+        # A NaN range makes that row's start NaN: the one pass over all rows also finds the masked ones.
+        start = by_usable_pattern(anchors, flat, linear, complete_answer=linear(anchors, flat))
     elif method == "centroid":
         start = by_usable_pattern(anchors, flat, lambda a, r: np.broadcast_to(a.mean(axis=0), r.shape[:1] + (3,)).copy())
     elif method == "origin":

@@ -1,0 +1,576 @@
+"""Levenberg–Marquardt on the range residuals: the structure-of-arrays lane kernel.
+
+``_lm_kernel`` advances ``BLOCK`` problems at once, one per SIMD lane, in three vectorised phases
+(step, evaluate, update; symbols in ``_lsq_common``). A NaN range masks its anchor: the evaluate
+phase selects that residual's terms to 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from anchorplan.positioning._mask import usable_count, write_unlocalizable
+from anchorplan.positioning._lsq_common import (
+    INITIAL_DAMPING,
+    DAMPING_FLOOR,
+    TRUST_RADIUS,
+    TRUST_SHRINK,
+    TRUST_GROW,
+    NOISE_FACTOR,
+    STEP_BACK,
+    CHUNK,
+    BLOCK,
+    FASTMATH,
+    RUNNING,
+    CAUCHY,
+    CONVERGED,
+    HUBER,
+    LINEAR,
+    SOFT_L1,
+    STOPPED,
+    bounding_box_diagonal,
+    largest_norm,
+    usable_anchors,
+)
+
+# ruff: noqa: FURB136 (the lane loops spell min/max as explicit selects, see below)
+# Levenberg–Marquardt, structure of arrays. The state of lane j (one problem) lives at
+# ``state[FIELD + j]`` of one flat float64 array, FIELD a multiple of BLOCK: every access in a
+# lane loop is then "same base, constant offset, unit stride", which LLVM can vectorise across
+# lanes without run-time alias checks. Flags and counters are stored as 0.0/1.0 and whole numbers
+# in the same array for the same reason. Each phase is a loop over the BLOCK lanes with no control
+# flow that depends on a lane's data (only selects, which become blends / masked moves), so every
+# lane executes the same vector instructions: a problem's arithmetic does not depend on its lane,
+# on its neighbours or on when it entered the block, and results are bit-identical whatever the
+# chunking or thread count. Minima and maxima are written as ``a if a < b else b``: a plain
+# compare-and-select, which is what the scalar code computes for finite values and what LLVM
+# turns into vminpd / blends.
+(
+    _LX,
+    _LY,
+    _LZ,
+    _LCOST,
+    _LG0,
+    _LG1,
+    _LG2,
+    _LH00,
+    _LH01,
+    _LH02,
+    _LH11,
+    _LH12,
+    _LH22,
+    _LDIAG,
+    _LMU,
+    _LNU,
+    _LCOUNT,
+    _LSTATUS,
+    _LFRESH,
+    _LTX,
+    _LTY,
+    _LTZ,
+    _LOK,
+    _LGCONV,
+    _LSMALL,
+    _LPREDICTED,
+    _LNC,
+    _LN0,
+    _LN1,
+    _LN2,
+    _LM00,
+    _LM01,
+    _LM02,
+    _LM11,
+    _LM12,
+    _LM22,
+    _LND,
+    _LDELTA,
+    _LCAPPED,
+    _LLENGTH,
+    _LEXTENT,
+    _LRADIUS,
+    _LUSABLE,
+    _LPRODUCT,
+) = [field * BLOCK for field in range(44)]
+_LSIZE = 44 * BLOCK
+"""Fields: point, cost, gradient, Hessian (with its diagonal term D), μ, ν, iterations, status,
+fresh (just loaded, to be evaluated), trial point, the step phase's flags (H + μI definite,
+gradient converged, step below xtol) and predicted decrease, the trial evaluation, then the
+trust radius Δ, whether the step was cut to Δ and the (cut) step length; last the problem's
+own anchor constants, from its usable (unmasked) anchors only: largest ‖a_k‖ [m] (cost noise),
+Δ₀ [m] and the number of usable anchors (so a masked solve is the solve with those anchors
+deleted); and the Cauchy loss's running product of ``1 + z_k``."""
+CAUCHY_FOLD = 16
+"""Cauchy loss: anchors whose factors ``1 + z_k`` are multiplied before one logarithm is taken."""
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
+def _lm_step_phase(state, lo0, lo1, lo2, hi0, hi1, hi2, has_bounds, xtol, gtol):
+    """Per lane: the damped step, capped to the trust radius Δ, cut to the box and clipped, its
+    predicted decrease and flags.
+
+    Same operations as ``_solve_symmetric`` / ``_bounded_step`` / ``_clip`` (and the reference
+    in ``tests/positioning/reference_lm.py``), with selects instead of early returns. A fresh
+    lane's trial point is its start.
+    """
+    xtol2 = xtol * xtol
+    for j in range(BLOCK):
+        g0 = state[_LG0 + j]
+        g1 = state[_LG1 + j]
+        g2 = state[_LG2 + j]
+        x = state[_LX + j]
+        y = state[_LY + j]
+        z = state[_LZ + j]
+        mu = state[_LMU + j]
+        h00 = state[_LH00 + j]
+        h01 = state[_LH01 + j]
+        h02 = state[_LH02 + j]
+        h11 = state[_LH11 + j]
+        h12 = state[_LH12 + j]
+        h22 = state[_LH22 + j]
+        a00 = h00 + mu
+        a11 = h11 + mu
+        a22 = h22 + mu
+        c00 = a11 * a22 - h12 * h12
+        c01 = h02 * h12 - h01 * a22
+        c02 = h01 * h12 - h02 * a11
+        c11 = a00 * a22 - h02 * h02
+        c12 = h01 * h02 - a00 * h12
+        c22 = a00 * a11 - h01 * h01
+        det = a00 * c00 + h01 * c01 + h02 * c02
+        ok = (a00 > 0.0) & (c22 > 0.0) & (det > 0.0)
+        b0 = -g0
+        b1 = -g1
+        b2 = -g2
+        u0 = c00 * b0 + c01 * b1 + c02 * b2
+        u1 = c01 * b0 + c11 * b1 + c12 * b2
+        u2 = c02 * b0 + c12 * b1 + c22 * b2
+        # Trust-region cap (before the box cut): the step u / det is scaled to max-norm Δ when
+        # longer. One division serves both cases (factor = Δ / (det Δ) = 1/det, or Δ / ‖u‖∞), so
+        # the cap costs no sqrt or division per pass; the max norm is what makes that possible.
+        delta = state[_LDELTA + j]
+        au0 = abs(u0)
+        au1 = abs(u1)
+        au2 = abs(u2)
+        au12 = au1 if au1 > au2 else au2
+        u_max = au0 if au0 > au12 else au12
+        det_delta = det * delta
+        capped = u_max > det_delta
+        factor = delta / (u_max if capped else det_delta)
+        s0 = u0 * factor
+        s1 = u1 * factor
+        s2 = u2 * factor
+        state[_LCAPPED + j] = 1.0 if capped else 0.0
+        state[_LLENGTH + j] = delta if capped else u_max * factor
+        if has_bounds:
+            # Uniform across lanes (LLVM unswitches it): no divisions when there is no box.
+            f0 = (hi0 - x) / s0 if s0 > 0.0 else ((lo0 - x) / s0 if s0 < 0.0 else np.inf)
+            f1 = (hi1 - y) / s1 if s1 > 0.0 else ((lo1 - y) / s1 if s1 < 0.0 else np.inf)
+            f2 = (hi2 - z) / s2 if s2 > 0.0 else ((lo2 - z) / s2 if s2 < 0.0 else np.inf)
+            f12 = f1 if f1 < f2 else f2
+            fraction = f0 if f0 < f12 else f12
+            cut = (fraction < 1.0) & (
+                fraction * fraction * (s0 * s0 + s1 * s1 + s2 * s2) > xtol2 * (1.0 + x * x + y * y + z * z)
+            )
+            scale = STEP_BACK * fraction
+            s0 = s0 * scale if cut else s0
+            s1 = s1 * scale if cut else s1
+            s2 = s2 * scale if cut else s2
+            xn = x + s0
+            yn = y + s1
+            zn = z + s2
+            xn = lo0 if xn < lo0 else xn
+            xn = hi0 if xn > hi0 else xn
+            yn = lo1 if yn < lo1 else yn
+            yn = hi1 if yn > hi1 else yn
+            zn = lo2 if zn < lo2 else zn
+            zn = hi2 if zn > hi2 else zn
+        else:
+            xn = x + s0
+            yn = y + s1
+            zn = z + s2
+        s0 = xn - x
+        s1 = yn - y
+        s2 = zn - z
+        small = s0 * s0 + s1 * s1 + s2 * s2 <= xtol2 * (1.0 + x * x + y * y + z * z)
+        hs0 = h00 * s0 + h01 * s1 + h02 * s2
+        hs1 = h01 * s0 + h11 * s1 + h12 * s2
+        hs2 = h02 * s0 + h12 * s1 + h22 * s2
+        state[_LPREDICTED + j] = -(g0 * s0 + g1 * s1 + g2 * s2) - 0.5 * (s0 * hs0 + s1 * hs1 + s2 * hs2)
+        ag0 = abs(g0)
+        ag1 = abs(g1)
+        ag2 = abs(g2)
+        ag12 = ag1 if ag1 > ag2 else ag2
+        gradient_max = ag0 if ag0 > ag12 else ag12
+        state[_LGCONV + j] = 1.0 if gradient_max <= gtol else 0.0
+        state[_LOK + j] = 1.0 if ok else 0.0
+        state[_LSMALL + j] = 1.0 if small else 0.0
+        fresh = state[_LFRESH + j] != 0.0
+        state[_LTX + j] = x if fresh else xn
+        state[_LTY + j] = y if fresh else yn
+        state[_LTZ + j] = z if fresh else zn
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
+def _robust_terms(e, loss, f_scale):
+    """Cost term, weight and curvature weight of one residual e [m] under a robust loss, C = f_scale [m].
+
+    With ``z = e²/C²`` and scipy's ρ (``least_squares(loss=..., f_scale=C)``): the cost term is
+    ``C² ρ(z)`` [m²], the weight ``ρ'(z)`` [-] (``½ Σ C² ρ(z_k)`` has the gradient
+    ``Σ ρ'(z_k) e_k ∇e_k``) and the curvature weight ``α = max(ρ' + 2zρ'', 0)`` [-] (its Hessian is
+    ``Σ α_k ∇e_k ∇e_kᵀ + ρ'_k e_k ∇²e_k``, α clipped at 0 as scipy does). Huber: ``ρ = z`` for
+    ``|e| ≤ C``, else ``2√z − 1``; ``ρ' = min(1, C/|e|)``, ``α`` = 1 inside, 0 beyond (``√z = |e|/C``:
+    no square root). Soft-L1: ``ρ = 2(√(1 + z) − 1)``, ``ρ' = 1/√(1 + z)``, ``α = ρ'³``. Cauchy:
+    ``ρ = ln(1 + z)``, ``ρ' = 1/(1 + z)``, ``α = max(1 − z, 0) ρ'²``; the term returned is z: the
+    lanes accumulate ``Π (1 + z_k) − 1`` and take one ``log1p`` per group of anchors (a logarithm
+    per residual would not vectorise). Soft-L1's ``√(1 + z) − 1`` is evaluated as
+    ``z / (√(1 + z) + 1)``, and the product without its leading 1, so that a large C (tiny z)
+    loses no digits to cancellation.
+    """
+    c2 = f_scale * f_scale
+    if loss == HUBER:
+        magnitude = abs(e)
+        inside = magnitude <= f_scale
+        term = e * e if inside else 2.0 * f_scale * magnitude - c2
+        return term, (1.0 if inside else f_scale / magnitude), (1.0 if inside else 0.0)
+    z = e * e * (1.0 / c2)
+    t = 1.0 + z
+    if loss == SOFT_L1:
+        root = np.sqrt(t)
+        weight = 1.0 / root
+        return 2.0 * c2 * z / (root + 1.0), weight, weight * weight * weight
+    weight = 1.0 / t
+    rise = 1.0 - z
+    return z, weight, (rise if rise > 0.0 else 0.0) * weight * weight
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
+def _fold_cauchy_products(state, c2):
+    """Cauchy lanes: add ``C² ln(Π (1 + z_k))`` of the anchors since the last fold to the cost; restart.
+
+    ``_LPRODUCT`` holds ``P = Π (1 + z_k) − 1``, updated as ``P ← P + z + P z``."""
+    for j in range(BLOCK):
+        state[_LNC + j] += c2 * np.log1p(state[_LPRODUCT + j])
+        state[_LPRODUCT + j] = 0.0
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
+def _lm_evaluate_phase(state, lane_ranges, ax, ay, az):
+    """Per lane: cost, gradient and exact Hessian at the trial point (``_evaluate``, anchors in order).
+
+    Anchors outside, lanes inside: each anchor's terms are added to all lanes' sums with vector
+    instructions (the per-anchor sqrt and division dominate the solve). ``lane_ranges[k·BLOCK + j]``
+    holds lane j's range to anchor k; a NaN there masks anchor k for lane j: its residual e and
+    weight w are selected to 0, so every sum gets + 0.0 (exact) and equals the sum without it.
+    """
+    for j in range(BLOCK):
+        state[_LNC + j] = 0.0
+        state[_LN0 + j] = 0.0
+        state[_LN1 + j] = 0.0
+        state[_LN2 + j] = 0.0
+        state[_LM00 + j] = 0.0
+        state[_LM01 + j] = 0.0
+        state[_LM02 + j] = 0.0
+        state[_LM11 + j] = 0.0
+        state[_LM12 + j] = 0.0
+        state[_LM22 + j] = 0.0
+        state[_LND + j] = 0.0
+    for k in range(ax.shape[0]):
+        # Loop invariants in registers: a load from another array inside the lane loop would need
+        # a run-time alias check against the stores.
+        axk = ax[k]
+        ayk = ay[k]
+        azk = az[k]
+        row = k * BLOCK
+        for j in range(BLOCK):
+            dx = state[_LTX + j] - axk
+            dy = state[_LTY + j] - ayk
+            dz = state[_LTZ + j] - azk
+            d = np.sqrt(dx * dx + dy * dy + dz * dz)
+            inv_d = 1.0 / d
+            r = lane_ranges[row + j]
+            usable = r == r
+            e = d - r
+            e = e if usable else 0.0
+            state[_LNC + j] += e * e
+            s = e * inv_d
+            state[_LN0 + j] += s * dx
+            state[_LN1 + j] += s * dy
+            state[_LN2 + j] += s * dz
+            w = r * inv_d * inv_d * inv_d
+            w = w if usable else 0.0
+            state[_LND + j] += s
+            state[_LM00 + j] += w * dx * dx
+            state[_LM01 + j] += w * dx * dy
+            state[_LM02 + j] += w * dx * dz
+            state[_LM11 + j] += w * dy * dy
+            state[_LM12 + j] += w * dy * dz
+            state[_LM22 + j] += w * dz * dz
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
+def _lm_robust_evaluate_phase(state, lane_ranges, ax, ay, az, loss, f_scale):
+    """``_lm_evaluate_phase`` under a robust loss (``HUBER``, ``SOFT_L1`` or ``CAUCHY``; C = f_scale [m]).
+
+    Per residual (``_robust_terms``): gradient term ``ρ'_k e_k δ_k / d_k``; Hessian
+    ``H = P + D·I`` with ``D = Σ ρ'_k e_k / d_k`` and ``P = Σ c_k δ_k δ_kᵀ``,
+    ``c_k = max(α_k d_k − ρ'_k e_k, 0) / d_k³`` (the exact coefficient, ``(1/d² − e/d³)`` → ``r/d³``
+    for the linear loss, clipped at 0 so that P stays semidefinite and the update phase's rules
+    hold unchanged). The cost is the robust ``Σ C² ρ(z_k)`` [m²]. Masked anchors as there.
+    """
+    c2 = f_scale * f_scale
+    for j in range(BLOCK):
+        state[_LNC + j] = 0.0
+        state[_LN0 + j] = 0.0
+        state[_LN1 + j] = 0.0
+        state[_LN2 + j] = 0.0
+        state[_LM00 + j] = 0.0
+        state[_LM01 + j] = 0.0
+        state[_LM02 + j] = 0.0
+        state[_LM11 + j] = 0.0
+        state[_LM12 + j] = 0.0
+        state[_LM22 + j] = 0.0
+        state[_LND + j] = 0.0
+        state[_LPRODUCT + j] = 0.0
+    for k in range(ax.shape[0]):
+        # Loop invariants in registers: a load from another array inside the lane loop would need
+        # a run-time alias check against the stores.
+        axk = ax[k]
+        ayk = ay[k]
+        azk = az[k]
+        row = k * BLOCK
+        for j in range(BLOCK):
+            dx = state[_LTX + j] - axk
+            dy = state[_LTY + j] - ayk
+            dz = state[_LTZ + j] - azk
+            d = np.sqrt(dx * dx + dy * dy + dz * dz)
+            inv_d = 1.0 / d
+            r = lane_ranges[row + j]
+            usable = r == r
+            e = d - r
+            e = e if usable else 0.0
+            term, weight, curvature = _robust_terms(e, loss, f_scale)
+            if loss == CAUCHY:
+                product = state[_LPRODUCT + j]
+                state[_LPRODUCT + j] = product + term + product * term
+            else:
+                state[_LNC + j] += term
+            s = weight * e * inv_d
+            c = curvature * d - weight * e
+            w = (c if c > 0.0 else 0.0) * inv_d * inv_d * inv_d
+            state[_LN0 + j] += s * dx
+            state[_LN1 + j] += s * dy
+            state[_LN2 + j] += s * dz
+            w = w if usable else 0.0
+            state[_LND + j] += s
+            state[_LM00 + j] += w * dx * dx
+            state[_LM01 + j] += w * dx * dy
+            state[_LM02 + j] += w * dx * dz
+            state[_LM11 + j] += w * dy * dy
+            state[_LM12 + j] += w * dy * dz
+            state[_LM22 + j] += w * dz * dz
+        # Each factor 1 + z is at most ~1e10 (a 100 m residual over C = 1 mm): 16 cannot overflow.
+        if loss == CAUCHY and (k % CAUCHY_FOLD == CAUCHY_FOLD - 1 or k == ax.shape[0] - 1):
+            _fold_cauchy_products(state, c2)
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
+def _lm_update_phase(state, max_iterations):
+    """Per lane: accept or reject the trial point, update μ, ν and Δ, count, and set the status.
+
+    The outcomes of one Levenberg–Marquardt iteration as masks: gradient converged (not
+    counted), H + μI not definite (μ raised), step below xtol (converged), accepted, rejected;
+    then the iteration limit; Δ shrinks on a rejection and grows after a good capped step (see
+    ``levenberg_marquardt``). A fresh lane takes its start evaluation unconditionally, as
+    ``_begin`` does, and stops at once if that cost is not finite. Lanes not running keep
+    their state.
+    """
+    for j in range(BLOCK):
+        x = state[_LX + j]
+        y = state[_LY + j]
+        z = state[_LZ + j]
+        cost = state[_LCOST + j]
+        new_cost = state[_LNC + j]
+        new_diagonal = state[_LND + j]
+        m00 = state[_LM00 + j] + new_diagonal
+        m11 = state[_LM11 + j] + new_diagonal
+        m22 = state[_LM22 + j] + new_diagonal
+        mu = state[_LMU + j]
+        nu = state[_LNU + j]
+        diagonal = state[_LDIAG + j]
+        status = state[_LSTATUS + j]
+        fresh = state[_LFRESH + j] != 0.0
+        running = (status == RUNNING) & (not fresh)
+        stepping = running & (state[_LGCONV + j] == 0.0)
+        ok = state[_LOK + j] != 0.0
+        tried = stepping & ok & (state[_LSMALL + j] == 0.0)
+        predicted = state[_LPREDICTED + j]
+        actual = 0.5 * (cost - new_cost)
+        length = 1.0 + np.sqrt(x * x + y * y + z * z) + state[_LEXTENT + j]
+        noise = NOISE_FACTOR * (cost + np.sqrt(state[_LUSABLE + j] * cost) * length)
+        accepted = tried & (predicted > 0.0) & ((actual > 0.0) | ((predicted <= noise) & (actual >= -noise)))
+        rejected = tried & (not accepted)
+        singular = stepping & (not ok)
+        take = fresh | accepted
+        state[_LX + j] = state[_LTX + j] if take else x
+        state[_LY + j] = state[_LTY + j] if take else y
+        state[_LZ + j] = state[_LTZ + j] if take else z
+        state[_LCOST + j] = new_cost if take else cost
+        state[_LG0 + j] = state[_LN0 + j] if take else state[_LG0 + j]
+        state[_LG1 + j] = state[_LN1 + j] if take else state[_LG1 + j]
+        state[_LG2 + j] = state[_LN2 + j] if take else state[_LG2 + j]
+        state[_LH00 + j] = m00 if take else state[_LH00 + j]
+        state[_LH01 + j] = state[_LM01 + j] if take else state[_LH01 + j]
+        state[_LH02 + j] = state[_LM02 + j] if take else state[_LH02 + j]
+        state[_LH11 + j] = m11 if take else state[_LH11 + j]
+        state[_LH12 + j] = state[_LM12 + j] if take else state[_LH12 + j]
+        state[_LH22 + j] = m22 if take else state[_LH22 + j]
+        state[_LDIAG + j] = new_diagonal if take else diagonal
+        # Nielsen: μ ← μ · max(floor, 1 − (2ρ − 1)³) on success, μ ← μν (ν ← 2ν) on
+        # failure, except after a step cut to Δ: there the cut length, not μ, was wrong.
+        ratio = actual / predicted
+        t = 2.0 * (ratio if ratio > 0.0 else 0.0) - 1.0
+        shrink = 1.0 - t * t * t
+        # The lower floor only where H = P + D·I is definite for any μ ≥ 0 (D ≥ 0 at the new
+        # point); with D < 0 (a saddle or an over-ranged minimum) a cut to a tenth can leave
+        # H + μI indefinite and cost an iteration to lift μ back, so Nielsen's 1/3 is kept.
+        floor = DAMPING_FLOOR if new_diagonal >= 0.0 else 1.0 / 3.0
+        shrink = shrink if shrink > floor else floor
+        capped = state[_LCAPPED + j] != 0.0
+        grown = mu * nu
+        # H + μI not definite: H = P + D·I with P = Σ (r_k/d_k³) δ_k δ_kᵀ positive semidefinite,
+        # so μ = −2D makes it definite at once instead of after a dozen doublings.
+        lifted = -2.0 * diagonal
+        lifted = grown if grown > lifted else lifted
+        largest = m00 if m00 > m11 else m11
+        floor22 = m22 if m22 > 1e-12 else 1e-12
+        largest = largest if largest > floor22 else floor22
+        new_mu = lifted if singular else mu
+        new_mu = grown if rejected & (not capped) else new_mu
+        new_mu = mu * shrink if accepted else new_mu
+        state[_LMU + j] = INITIAL_DAMPING * largest if fresh else new_mu
+        new_nu = nu * 2.0 if singular | (rejected & (not capped)) else nu
+        state[_LNU + j] = 2.0 if take else new_nu
+        # Trust radius: a quarter of the rejected step; doubled after a good capped step.
+        delta = state[_LDELTA + j]
+        new_delta = TRUST_SHRINK * state[_LLENGTH + j] if rejected else delta
+        new_delta = TRUST_GROW * delta if accepted & capped & (ratio > 0.75) else new_delta
+        state[_LDELTA + j] = state[_LRADIUS + j] if fresh else new_delta
+        count = state[_LCOUNT + j]
+        count = count + 1.0 if stepping else count
+        count = 0.0 if fresh else count
+        state[_LCOUNT + j] = count
+        status = CONVERGED if running & ((not stepping) | (ok & (state[_LSMALL + j] != 0.0))) else status
+        # An accepted step whose predicted decrease is within the cost's rounding noise ends the
+        # solve: the next one could not be told from noise (it only cost 1–3 rejected passes).
+        status = CONVERGED if accepted & (predicted <= noise) else status
+        status = STOPPED if running & (status == RUNNING) & (count >= max_iterations) else status
+        finite = new_cost - new_cost == 0.0
+        begun = RUNNING if finite & (max_iterations > 0.0) else STOPPED
+        state[_LSTATUS + j] = begun if fresh else status
+        state[_LFRESH + j] = 0.0
+
+
+@njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
+def _lm_kernel(
+    ax,
+    ay,
+    az,
+    ranges,
+    initial,
+    low,
+    high,
+    has_bounds,
+    max_iterations,
+    xtol,
+    gtol,
+    loss,
+    f_scale,
+    min_usable,
+    positions,
+    converged,
+    iterations,
+    costs,
+    unlocalizable,
+):
+    """Levenberg–Marquardt on ``BLOCK`` problems at a time per thread, one per lane.
+
+    Each pass runs the three vectorised phases on all lanes; then, in scalar code, every lane whose
+    problem has stopped writes its answer and takes the next problem of the chunk (a "fresh" lane,
+    evaluated at its start by the next pass), so the slow 10–13-iteration solves do not hold the
+    others up. Lanes left without a problem at the end of a chunk keep computing on their last
+    state, masked out. Problems with fewer than ``min_usable`` non-NaN ranges never enter a lane:
+    they are written as unlocalizable (``write_unlocalizable``). A problem with NaN ranges gets Δ₀, the cost-noise extent and anchor count of
+    its usable anchors, those of the whole set otherwise.
+    """
+    n_problems = ranges.shape[0]
+    n_anchors = ranges.shape[1]
+    n_chunks = (n_problems + CHUNK - 1) // CHUNK
+    anchor_extent = largest_norm(ax, ay, az)
+    # Coincident anchors: Δ₀ = 1 m (a zero Δ would stop every problem at its start; an infinite
+    # one would make the cap's Δ / (det Δ) a NaN).
+    diagonal = bounding_box_diagonal(ax, ay, az) if n_anchors > 0 else 0.0
+    initial_radius = TRUST_RADIUS * diagonal if diagonal > 0.0 else 1.0
+    # Box corners as scalars (no loads from another array in the lane loops); ±inf without a box,
+    # which makes the start clipping below a no-op.
+    lo0 = low[0] if has_bounds else -np.inf
+    lo1 = low[1] if has_bounds else -np.inf
+    lo2 = low[2] if has_bounds else -np.inf
+    hi0 = high[0] if has_bounds else np.inf
+    hi1 = high[1] if has_bounds else np.inf
+    hi2 = high[2] if has_bounds else np.inf
+    limit = float(max_iterations)
+    for chunk in prange(n_chunks):
+        stop = min(n_problems, (chunk + 1) * CHUNK)
+        state = np.zeros(_LSIZE)
+        lane_ranges = np.zeros(n_anchors * BLOCK)
+        lane_problem = np.full(BLOCK, -1, dtype=np.int64)
+        upcoming = chunk * CHUNK
+        active = 0
+        while True:
+            for j in range(BLOCK):
+                i = lane_problem[j]
+                if i >= 0 and state[_LSTATUS + j] != RUNNING:
+                    positions[i, 0] = state[_LX + j]
+                    positions[i, 1] = state[_LY + j]
+                    positions[i, 2] = state[_LZ + j]
+                    converged[i] = state[_LSTATUS + j] == CONVERGED
+                    iterations[i] = int(state[_LCOUNT + j])
+                    costs[i] = state[_LCOST + j]
+                    lane_problem[j] = -1
+                    active -= 1
+                while upcoming < stop and usable_count(ranges, upcoming) < min_usable:
+                    write_unlocalizable(upcoming, positions, converged, iterations, costs, unlocalizable)
+                    upcoming += 1
+                if lane_problem[j] < 0 and upcoming < stop:
+                    i = upcoming
+                    upcoming += 1
+                    lane_problem[j] = i
+                    active += 1
+                    state[_LX + j] = min(max(initial[i, 0], lo0), hi0)
+                    state[_LY + j] = min(max(initial[i, 1], lo1), hi1)
+                    state[_LZ + j] = min(max(initial[i, 2], lo2), hi2)
+                    state[_LFRESH + j] = 1.0
+                    state[_LSTATUS + j] = RUNNING
+                    usable = 0
+                    for k in range(n_anchors):
+                        lane_ranges[k * BLOCK + j] = ranges[i, k]
+                        usable += ranges[i, k] == ranges[i, k]
+                    if usable == n_anchors:
+                        state[_LEXTENT + j] = anchor_extent
+                        state[_LRADIUS + j] = initial_radius
+                    else:
+                        # The same functions on the usable anchors: the deleted-anchor solve's values.
+                        ux, uy, uz = usable_anchors(ax, ay, az, ranges, i)
+                        masked_diagonal = bounding_box_diagonal(ux, uy, uz)
+                        state[_LEXTENT + j] = largest_norm(ux, uy, uz)
+                        state[_LRADIUS + j] = TRUST_RADIUS * masked_diagonal if masked_diagonal > 0.0 else 1.0
+                    state[_LUSABLE + j] = float(usable)
+            if active == 0:
+                break
+            _lm_step_phase(state, lo0, lo1, lo2, hi0, hi1, hi2, has_bounds, xtol, gtol)
+            if loss == LINEAR:
+                _lm_evaluate_phase(state, lane_ranges, ax, ay, az)
+            else:
+                _lm_robust_evaluate_phase(state, lane_ranges, ax, ay, az, loss, f_scale)
+            _lm_update_phase(state, limit)
