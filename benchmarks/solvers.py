@@ -45,7 +45,12 @@ METHODS = (
     ("gauss-newton", {}),
     ("nelder-mead", {}),
 )
-ROBUST: tuple[tuple[str, dict], ...] = ()
+ROBUST: tuple[tuple[str, dict], ...] = (
+    ("levenberg-marquardt-huber", {}),
+    ("levenberg-marquardt-soft-l1", {}),
+    ("levenberg-marquardt-cauchy", {}),
+    ("levenberg-marquardt-reject", {}),
+)
 WORSE_RELATIVE = 1e-6
 WORSE_ABSOLUTE = 1e-9
 BASIN_DISTANCE = 0.01

@@ -1,107 +1,83 @@
 """Levenberg–Marquardt on the range residuals: the structure-of-arrays lane kernel.
 
 ``_lm_kernel`` advances ``BLOCK`` problems at once, one per SIMD lane, in three vectorised phases
-(step, evaluate, update; symbols in ``_lsq_common``). A NaN range masks its anchor: the evaluate
-phase selects that residual's terms to 0.
+(step and update here, evaluate in ``_lm_evaluate``; state layout in ``_lm_layout``; symbols in
+``_lsq_common``). A NaN range masks its anchor; a loss code selects the robust evaluate phase.
 """
 
+# ruff: noqa: FURB136 (the lane loops spell min/max as explicit selects, see _lm_layout)
 from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
 
-from anchorplan.positioning._mask import usable_count, write_unlocalizable
-from anchorplan.positioning._lsq_common import (
-    INITIAL_DAMPING,
-    DAMPING_FLOOR,
-    TRUST_RADIUS,
-    TRUST_SHRINK,
-    TRUST_GROW,
-    NOISE_FACTOR,
-    STEP_BACK,
-    CHUNK,
-    BLOCK,
-    FASTMATH,
-    RUNNING,
-    CAUCHY,
-    CONVERGED,
-    HUBER,
-    LINEAR,
-    SOFT_L1,
-    STOPPED,
-    bounding_box_diagonal,
-    largest_norm,
-    usable_anchors,
-)
-
-# ruff: noqa: FURB136 (the lane loops spell min/max as explicit selects, see below)
-# Levenberg–Marquardt, structure of arrays. The state of lane j (one problem) lives at
-# ``state[FIELD + j]`` of one flat float64 array, FIELD a multiple of BLOCK: every access in a
-# lane loop is then "same base, constant offset, unit stride", which LLVM can vectorise across
-# lanes without run-time alias checks. Flags and counters are stored as 0.0/1.0 and whole numbers
-# in the same array for the same reason. Each phase is a loop over the BLOCK lanes with no control
-# flow that depends on a lane's data (only selects, which become blends / masked moves), so every
-# lane executes the same vector instructions: a problem's arithmetic does not depend on its lane,
-# on its neighbours or on when it entered the block, and results are bit-identical whatever the
-# chunking or thread count. Minima and maxima are written as ``a if a < b else b``: a plain
-# compare-and-select, which is what the scalar code computes for finite values and what LLVM
-# turns into vminpd / blends.
-(
-    _LX,
-    _LY,
-    _LZ,
+from anchorplan.positioning._lm_evaluate import _lm_evaluate_phase, _lm_robust_evaluate_phase
+from anchorplan.positioning._lm_layout import (
+    _LCAPPED,
     _LCOST,
+    _LCOUNT,
+    _LDELTA,
+    _LDIAG,
+    _LEXTENT,
+    _LFRESH,
     _LG0,
     _LG1,
     _LG2,
+    _LGCONV,
     _LH00,
     _LH01,
     _LH02,
     _LH11,
     _LH12,
     _LH22,
-    _LDIAG,
-    _LMU,
-    _LNU,
-    _LCOUNT,
-    _LSTATUS,
-    _LFRESH,
-    _LTX,
-    _LTY,
-    _LTZ,
-    _LOK,
-    _LGCONV,
-    _LSMALL,
-    _LPREDICTED,
-    _LNC,
-    _LN0,
-    _LN1,
-    _LN2,
+    _LLENGTH,
     _LM00,
     _LM01,
     _LM02,
     _LM11,
     _LM12,
     _LM22,
+    _LMU,
+    _LN0,
+    _LN1,
+    _LN2,
+    _LNC,
     _LND,
-    _LDELTA,
-    _LCAPPED,
-    _LLENGTH,
-    _LEXTENT,
+    _LNU,
+    _LOK,
+    _LPREDICTED,
     _LRADIUS,
+    _LSIZE,
+    _LSMALL,
+    _LSTATUS,
+    _LTX,
+    _LTY,
+    _LTZ,
     _LUSABLE,
-    _LPRODUCT,
-) = [field * BLOCK for field in range(44)]
-_LSIZE = 44 * BLOCK
-"""Fields: point, cost, gradient, Hessian (with its diagonal term D), μ, ν, iterations, status,
-fresh (just loaded, to be evaluated), trial point, the step phase's flags (H + μI definite,
-gradient converged, step below xtol) and predicted decrease, the trial evaluation, then the
-trust radius Δ, whether the step was cut to Δ and the (cut) step length; last the problem's
-own anchor constants, from its usable (unmasked) anchors only: largest ‖a_k‖ [m] (cost noise),
-Δ₀ [m] and the number of usable anchors (so a masked solve is the solve with those anchors
-deleted); and the Cauchy loss's running product of ``1 + z_k``."""
-CAUCHY_FOLD = 16
-"""Cauchy loss: anchors whose factors ``1 + z_k`` are multiplied before one logarithm is taken."""
+    _LX,
+    _LY,
+    _LZ,
+)
+from anchorplan.positioning._lsq_common import (
+    BLOCK,
+    bounding_box_diagonal,
+    CHUNK,
+    CONVERGED,
+    DAMPING_FLOOR,
+    FASTMATH,
+    INITIAL_DAMPING,
+    largest_norm,
+    LINEAR,
+    NOISE_FACTOR,
+    RUNNING,
+    STEP_BACK,
+    STOPPED,
+    TRUST_GROW,
+    TRUST_RADIUS,
+    TRUST_SHRINK,
+    usable_anchors,
+)
+from anchorplan.positioning._mask import usable_count, write_unlocalizable
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
@@ -209,169 +185,6 @@ def _lm_step_phase(state, lo0, lo1, lo2, hi0, hi1, hi2, has_bounds, xtol, gtol):
         state[_LTX + j] = x if fresh else xn
         state[_LTY + j] = y if fresh else yn
         state[_LTZ + j] = z if fresh else zn
-
-
-@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
-def _robust_terms(e, loss, f_scale):
-    """Cost term, weight and curvature weight of one residual e [m] under a robust loss, C = f_scale [m].
-
-    With ``z = e²/C²`` and scipy's ρ (``least_squares(loss=..., f_scale=C)``): the cost term is
-    ``C² ρ(z)`` [m²], the weight ``ρ'(z)`` [-] (``½ Σ C² ρ(z_k)`` has the gradient
-    ``Σ ρ'(z_k) e_k ∇e_k``) and the curvature weight ``α = max(ρ' + 2zρ'', 0)`` [-] (its Hessian is
-    ``Σ α_k ∇e_k ∇e_kᵀ + ρ'_k e_k ∇²e_k``, α clipped at 0 as scipy does). Huber: ``ρ = z`` for
-    ``|e| ≤ C``, else ``2√z − 1``; ``ρ' = min(1, C/|e|)``, ``α`` = 1 inside, 0 beyond (``√z = |e|/C``:
-    no square root). Soft-L1: ``ρ = 2(√(1 + z) − 1)``, ``ρ' = 1/√(1 + z)``, ``α = ρ'³``. Cauchy:
-    ``ρ = ln(1 + z)``, ``ρ' = 1/(1 + z)``, ``α = max(1 − z, 0) ρ'²``; the term returned is z: the
-    lanes accumulate ``Π (1 + z_k) − 1`` and take one ``log1p`` per group of anchors (a logarithm
-    per residual would not vectorise). Soft-L1's ``√(1 + z) − 1`` is evaluated as
-    ``z / (√(1 + z) + 1)``, and the product without its leading 1, so that a large C (tiny z)
-    loses no digits to cancellation.
-    """
-    c2 = f_scale * f_scale
-    if loss == HUBER:
-        magnitude = abs(e)
-        inside = magnitude <= f_scale
-        term = e * e if inside else 2.0 * f_scale * magnitude - c2
-        return term, (1.0 if inside else f_scale / magnitude), (1.0 if inside else 0.0)
-    z = e * e * (1.0 / c2)
-    t = 1.0 + z
-    if loss == SOFT_L1:
-        root = np.sqrt(t)
-        weight = 1.0 / root
-        return 2.0 * c2 * z / (root + 1.0), weight, weight * weight * weight
-    weight = 1.0 / t
-    rise = 1.0 - z
-    return z, weight, (rise if rise > 0.0 else 0.0) * weight * weight
-
-
-@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
-def _fold_cauchy_products(state, c2):
-    """Cauchy lanes: add ``C² ln(Π (1 + z_k))`` of the anchors since the last fold to the cost; restart.
-
-    ``_LPRODUCT`` holds ``P = Π (1 + z_k) − 1``, updated as ``P ← P + z + P z``."""
-    for j in range(BLOCK):
-        state[_LNC + j] += c2 * np.log1p(state[_LPRODUCT + j])
-        state[_LPRODUCT + j] = 0.0
-
-
-@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
-def _lm_evaluate_phase(state, lane_ranges, ax, ay, az):
-    """Per lane: cost, gradient and exact Hessian at the trial point (``_evaluate``, anchors in order).
-
-    Anchors outside, lanes inside: each anchor's terms are added to all lanes' sums with vector
-    instructions (the per-anchor sqrt and division dominate the solve). ``lane_ranges[k·BLOCK + j]``
-    holds lane j's range to anchor k; a NaN there masks anchor k for lane j: its residual e and
-    weight w are selected to 0, so every sum gets + 0.0 (exact) and equals the sum without it.
-    """
-    for j in range(BLOCK):
-        state[_LNC + j] = 0.0
-        state[_LN0 + j] = 0.0
-        state[_LN1 + j] = 0.0
-        state[_LN2 + j] = 0.0
-        state[_LM00 + j] = 0.0
-        state[_LM01 + j] = 0.0
-        state[_LM02 + j] = 0.0
-        state[_LM11 + j] = 0.0
-        state[_LM12 + j] = 0.0
-        state[_LM22 + j] = 0.0
-        state[_LND + j] = 0.0
-    for k in range(ax.shape[0]):
-        # Loop invariants in registers: a load from another array inside the lane loop would need
-        # a run-time alias check against the stores.
-        axk = ax[k]
-        ayk = ay[k]
-        azk = az[k]
-        row = k * BLOCK
-        for j in range(BLOCK):
-            dx = state[_LTX + j] - axk
-            dy = state[_LTY + j] - ayk
-            dz = state[_LTZ + j] - azk
-            d = np.sqrt(dx * dx + dy * dy + dz * dz)
-            inv_d = 1.0 / d
-            r = lane_ranges[row + j]
-            usable = r == r
-            e = d - r
-            e = e if usable else 0.0
-            state[_LNC + j] += e * e
-            s = e * inv_d
-            state[_LN0 + j] += s * dx
-            state[_LN1 + j] += s * dy
-            state[_LN2 + j] += s * dz
-            w = r * inv_d * inv_d * inv_d
-            w = w if usable else 0.0
-            state[_LND + j] += s
-            state[_LM00 + j] += w * dx * dx
-            state[_LM01 + j] += w * dx * dy
-            state[_LM02 + j] += w * dx * dz
-            state[_LM11 + j] += w * dy * dy
-            state[_LM12 + j] += w * dy * dz
-            state[_LM22 + j] += w * dz * dz
-
-
-@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
-def _lm_robust_evaluate_phase(state, lane_ranges, ax, ay, az, loss, f_scale):
-    """``_lm_evaluate_phase`` under a robust loss (``HUBER``, ``SOFT_L1`` or ``CAUCHY``; C = f_scale [m]).
-
-    Per residual (``_robust_terms``): gradient term ``ρ'_k e_k δ_k / d_k``; Hessian
-    ``H = P + D·I`` with ``D = Σ ρ'_k e_k / d_k`` and ``P = Σ c_k δ_k δ_kᵀ``,
-    ``c_k = max(α_k d_k − ρ'_k e_k, 0) / d_k³`` (the exact coefficient, ``(1/d² − e/d³)`` → ``r/d³``
-    for the linear loss, clipped at 0 so that P stays semidefinite and the update phase's rules
-    hold unchanged). The cost is the robust ``Σ C² ρ(z_k)`` [m²]. Masked anchors as there.
-    """
-    c2 = f_scale * f_scale
-    for j in range(BLOCK):
-        state[_LNC + j] = 0.0
-        state[_LN0 + j] = 0.0
-        state[_LN1 + j] = 0.0
-        state[_LN2 + j] = 0.0
-        state[_LM00 + j] = 0.0
-        state[_LM01 + j] = 0.0
-        state[_LM02 + j] = 0.0
-        state[_LM11 + j] = 0.0
-        state[_LM12 + j] = 0.0
-        state[_LM22 + j] = 0.0
-        state[_LND + j] = 0.0
-        state[_LPRODUCT + j] = 0.0
-    for k in range(ax.shape[0]):
-        # Loop invariants in registers: a load from another array inside the lane loop would need
-        # a run-time alias check against the stores.
-        axk = ax[k]
-        ayk = ay[k]
-        azk = az[k]
-        row = k * BLOCK
-        for j in range(BLOCK):
-            dx = state[_LTX + j] - axk
-            dy = state[_LTY + j] - ayk
-            dz = state[_LTZ + j] - azk
-            d = np.sqrt(dx * dx + dy * dy + dz * dz)
-            inv_d = 1.0 / d
-            r = lane_ranges[row + j]
-            usable = r == r
-            e = d - r
-            e = e if usable else 0.0
-            term, weight, curvature = _robust_terms(e, loss, f_scale)
-            if loss == CAUCHY:
-                product = state[_LPRODUCT + j]
-                state[_LPRODUCT + j] = product + term + product * term
-            else:
-                state[_LNC + j] += term
-            s = weight * e * inv_d
-            c = curvature * d - weight * e
-            w = (c if c > 0.0 else 0.0) * inv_d * inv_d * inv_d
-            state[_LN0 + j] += s * dx
-            state[_LN1 + j] += s * dy
-            state[_LN2 + j] += s * dz
-            w = w if usable else 0.0
-            state[_LND + j] += s
-            state[_LM00 + j] += w * dx * dx
-            state[_LM01 + j] += w * dx * dy
-            state[_LM02 + j] += w * dx * dz
-            state[_LM11 + j] += w * dy * dy
-            state[_LM12 + j] += w * dy * dz
-            state[_LM22 + j] += w * dz * dz
-        # Each factor 1 + z is at most ~1e10 (a 100 m residual over C = 1 mm): 16 cannot overflow.
-        if loss == CAUCHY and (k % CAUCHY_FOLD == CAUCHY_FOLD - 1 or k == ax.shape[0] - 1):
-            _fold_cauchy_products(state, c2)
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")

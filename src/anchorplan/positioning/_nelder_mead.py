@@ -10,9 +10,10 @@ simplex into the box, clip every trial point) and success flag. The objective is
 problem is searched exactly as the problem with those anchors deleted).
 
 Ties: scipy sorts the simplex with ``numpy.argsort`` (default kind), whose order of equal or
-NaN values depends on numpy's sorting network for the CPU. ``argsort_table()`` records, on first use,
-the permutation numpy itself returns for every possible order pattern of four values, so the
-kernel reproduces numpy's tie rules on the machine it runs on.
+NaN values depends on numpy's sorting network for the CPU. ``argsort_table()`` (in
+``_simplex_order``) records, on first use, the permutation numpy itself returns for every
+possible order pattern of four values, so the kernel reproduces numpy's tie rules on the
+machine it runs on.
 
 ``variant="fminsearch"`` runs MATLAB's ``fminsearch`` instead (R2006a and later, its
 documented algorithm; the same coefficients and initial simplex): a stable sort that puts NaN
@@ -25,9 +26,6 @@ iteration, so ``nfev`` may pass ``maxfev`` by up to n + 1), and the tolerances f
 
 from __future__ import annotations
 
-import functools
-import itertools
-import math
 from typing import Literal
 
 import numpy as np
@@ -37,110 +35,20 @@ from anchorplan._errors import UnknownNameError
 from anchorplan.positioning._cost import point_cost
 from anchorplan.positioning._multistart import mirror_multistart
 from anchorplan.positioning._result import LocateResult
+from anchorplan.positioning._simplex_order import (
+    N_VERTICES,
+    floored,
+    sort_simplex,
+    stable_sort_simplex,
+    argsort_table,
+)
 from anchorplan.positioning._mask import required_anchors, usable_count, write_unlocalizable
 from anchorplan.positioning._validate import as_flat_problems
 
-N_VERTICES = 4
 CHUNK = 256
 UNLIMITED = np.iinfo(np.int64).max // 2
-_PAIRS = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
 NelderMeadVariant = Literal["scipy", "fminsearch"]
 NELDER_MEAD_VARIANTS: tuple[str, ...] = ("scipy", "fminsearch")
-
-
-@njit(cache=True)
-def _compare(a, b):
-    """0, 1, 2 for a < b, a == b, a > b, ranking NaN above every number and equal to NaN."""
-    if a < b:
-        return 0
-    if a > b:
-        return 2
-    if a == b:
-        return 1
-    a_nan = a != a
-    b_nan = b != b
-    if a_nan and b_nan:
-        return 1
-    return 2 if a_nan else 0
-
-
-@njit(cache=True)
-def _order_code(f):
-    # numpy takes another sorting path when a NaN is present, so NaN-ness is part of the key.
-    has_nan = (f[0] != f[0]) or (f[1] != f[1]) or (f[2] != f[2]) or (f[3] != f[3])
-    return (
-        729 * has_nan
-        + _compare(f[0], f[1])
-        + 3 * _compare(f[0], f[2])
-        + 9 * _compare(f[0], f[3])
-        + 27 * _compare(f[1], f[2])
-        + 81 * _compare(f[1], f[3])
-        + 243 * _compare(f[2], f[3])
-    )
-
-
-@functools.cache
-def argsort_table() -> np.ndarray:
-    """numpy's argsort of every order pattern of four values (built once, on first use)."""
-    table = np.full((2 * 3**6, N_VERTICES), -1, dtype=np.int64)
-    values = (0.0, 1.0, 2.0, 3.0, np.nan)
-    for pattern in itertools.product(values, repeat=N_VERTICES):
-        f = np.array(pattern)
-        order = np.argsort(f)
-        code = _order_code(f)
-        if table[code, 0] >= 0 and not np.array_equal(table[code], order):
-            raise RuntimeError("numpy.argsort is not a function of the order pattern; Nelder-Mead tie rules unknown")
-        table[code] = order
-    return table
-
-
-
-
-@njit(cache=True)
-def _sort_simplex(sim, fsim, scratch_sim, scratch_f, table):
-    order = table[_order_code(fsim)]
-    for j in range(N_VERTICES):
-        scratch_f[j] = fsim[order[j]]
-        for c in range(3):
-            scratch_sim[j, c] = sim[order[j], c]
-    for j in range(N_VERTICES):
-        fsim[j] = scratch_f[j]
-        for c in range(3):
-            sim[j, c] = scratch_sim[j, c]
-
-
-@njit(cache=True)
-def _stable_sort_simplex(sim, fsim):
-    """MATLAB's ``sort``: ascending, ties keep their order, NaN after every number."""
-    for j in range(1, N_VERTICES):
-        f = fsim[j]
-        x0, x1, x2 = sim[j, 0], sim[j, 1], sim[j, 2]
-        i = j - 1
-        while i >= 0 and _compare(fsim[i], f) == 2:
-            fsim[i + 1] = fsim[i]
-            for c in range(3):
-                sim[i + 1, c] = sim[i, c]
-            i -= 1
-        fsim[i + 1] = f
-        sim[i + 1, 0], sim[i + 1, 1], sim[i + 1, 2] = x0, x1, x2
-
-
-@njit(cache=True)
-def _matlab_eps(x):
-    """MATLAB's ``eps(x)``: the spacing of doubles at |x| (NaN for a non-finite x)."""
-    if not np.isfinite(x):
-        return np.nan
-    if x == 0.0:
-        return 5e-324
-    _, exponent = math.frexp(abs(x))
-    return math.ldexp(1.0, exponent - 53)
-
-
-@njit(cache=True)
-def _floored(tolerance, x):
-    """``max(tolerance, 10·eps(x))`` with MATLAB's ``max``, which ignores NaN."""
-    floor = 10.0 * _matlab_eps(x)
-    return floor if floor > tolerance else tolerance
 
 
 @njit(cache=True)
@@ -199,18 +107,18 @@ def _solve_one(
         nfev += 1
         fsim[j] = point_cost(sim[j, 0], sim[j, 1], sim[j, 2], anchors, r)
     if fminsearch:
-        _stable_sort_simplex(sim, fsim)
+        stable_sort_simplex(sim, fsim)
     else:
-        _sort_simplex(sim, fsim, scratch_sim, scratch_f, table)
-        _sort_simplex(sim, fsim, scratch_sim, scratch_f, table)
+        sort_simplex(sim, fsim, scratch_sim, scratch_f, table)
+        sort_simplex(sim, fsim, scratch_sim, scratch_f, table)
     stale = False
     iterations = 1
     while nfev < maxfun and iterations < maxiter:
         x_tolerance = xatol
         f_tolerance = fatol
         if fminsearch:
-            x_tolerance = _floored(xatol, max(sim[0, 0], max(sim[0, 1], sim[0, 2])))
-            f_tolerance = _floored(fatol, fsim[0])
+            x_tolerance = floored(xatol, max(sim[0, 0], max(sim[0, 1], sim[0, 2])))
+            f_tolerance = floored(fatol, fsim[0])
         small = True
         for j in range(1, N_VERTICES):
             for c in range(n):
@@ -323,9 +231,9 @@ def _solve_one(
             iterations += 1
             break
         if fminsearch:
-            _stable_sort_simplex(sim, fsim)
+            stable_sort_simplex(sim, fsim)
         else:
-            _sort_simplex(sim, fsim, scratch_sim, scratch_f, table)
+            sort_simplex(sim, fsim, scratch_sim, scratch_f, table)
     for c in range(n):
         point[c] = sim[0, c]
     if stale:

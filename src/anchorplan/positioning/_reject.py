@@ -229,8 +229,10 @@ def levenberg_marquardt_reject(
             limit = threshold
         elif scored.any():
             usable = np.count_nonzero(~np.isnan(working[active]), axis=1)
-            n = np.maximum(usable, MIN_TO_REJECT)  # rows not scored get inf anyway
-            limit = np.where(scored, student_t.isf(significance / (2.0 * n), n - 4), np.inf)
+            # One quantile per anchor count (at most K of them), not one scipy call per problem.
+            counts = np.arange(anchors.shape[0] + 1)
+            critical = student_t.isf(significance / (2.0 * np.maximum(counts, 1)), np.maximum(counts - 4, 1))
+            limit = np.where(scored, critical[usable], np.inf)
         drop = scored & (score > limit)
         if not drop.any():
             break
@@ -238,8 +240,8 @@ def levenberg_marquardt_reject(
             working = flat.copy()
         active = active[drop]
         working[active, worst[drop]] = np.nan
-        # From the linear start without the dropped anchor: the outlier may have pulled the last
-        # answer onto a wall of the box, a poor place to restart.
+        # From the linear start without the dropped anchor (from the last answer, a dropped
+        # outlier's pull lingers: 16 % of the planted 5 m outliers then end elsewhere, 2 % so).
         restart = initial_positions(anchors, working[active], "linear", box)
         again = robust_levenberg_marquardt(anchors, working[active], restart, box, loss="huber", f_scale=f_scale,
                                            **options)
