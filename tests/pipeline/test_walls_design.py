@@ -140,3 +140,18 @@ def test_the_paper_configurations_refuse_a_site_by_field():
     with pytest.raises(InputError) as caught:
         ap.pipeline.anchor_layouts(ap.Scenario.model_validate(data))
     assert caught.value.field == "arrangements[0].strategy"
+
+
+def test_office_floor_corridor_anchors_leave_every_room_behind_concrete_without_four_ranges():
+    from anchorplan.pipeline._score import anchor_visibility
+
+    scenario = ap.load_scenario("office-floor")
+    tags = ap.pipeline.tag_positions(scenario)
+    layouts = ap.pipeline.anchor_layouts(scenario)
+    device = scenario.devices[0]
+    in_corridor = (tags[:, 1] > 11.1) & (tags[:, 1] < 13.9)
+    for n in scenario.anchors.values:
+        anchors = layouts[("corridor-only", n)]
+        assert ((anchors[:, 1] > 11.0) & (anchors[:, 1] < 14.0)).all()
+        _, in_range = anchor_visibility(scenario.environment, anchors, tags, device)
+        assert (in_range[~in_corridor] < 4).all() and (in_range[in_corridor] >= 4).all()
