@@ -49,7 +49,7 @@ arrangements:
     options: {planes: [point]}
   - strategy: optimized
     label: optimized
-    options: {finalists: 2, restarts: 1}
+    options: {finalists: 2, restarts: 0}
 anchors: {minimum: 16, maximum: 18}
 target:
   error_thresholds: [0.5]

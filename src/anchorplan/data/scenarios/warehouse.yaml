@@ -11,7 +11,7 @@ arrangements:
   - {strategy: even-fill, label: even-fill}
   - strategy: optimized
     label: optimized
-    options: {finalists: 2, restarts: 1}
+    options: {finalists: 2, restarts: 0}
 anchors: {minimum: 8, maximum: 10}
 target:
   error_thresholds: [1.0]
