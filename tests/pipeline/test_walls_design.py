@@ -155,3 +155,23 @@ def test_office_floor_corridor_anchors_leave_every_room_behind_concrete_without_
         assert ((anchors[:, 1] > 11.0) & (anchors[:, 1] < 14.0)).all()
         _, in_range = anchor_visibility(scenario.environment, anchors, tags, device)
         assert (in_range[~in_corridor] < 4).all() and (in_range[in_corridor] >= 4).all()
+
+
+def test_screen_effects_carry_the_walls_the_limits_and_a_stand_in_device():
+    from anchorplan.pipeline._plan import screen_effects
+
+    stand_in = {"name": "nlos", "accuracy": 0.2, "sigma_bin_edges": [0.0, 50.0], "sigma": [0.3], "bias_offset": 0.4}
+    data = copy.deepcopy(SCENARIO)
+    data["site"]["walls"] = [WALL, {**WALL, "id": "shelf", "points": [[7.5, 0], [7.5, 8]], "material": "nlos-shelf"}]
+    data["site"]["materials"] = {"nlos-shelf": {"device": stand_in}}
+    scenario = ap.Scenario.model_validate(data)
+    tags, anchors = ap.pipeline.tag_positions(scenario), np.asarray(ANCHORS)
+    device = ap.get_device_preset("decawave-trek1000").model_copy(update={"max_range": 9.0})
+    effects = screen_effects(scenario.environment, anchors, tags, device)
+    walls = scenario.environment.path_effects(anchors, tags)
+    distance = ap.ideal_ranges(anchors, tags)
+    assert (walls.condition_device == 0).all()  # every path crosses the shelf
+    np.testing.assert_allclose(effects.bias, walls.bias + 0.4)  # the stand-in's offset over the device's none
+    sigma = device.sigma_at(distance)
+    np.testing.assert_allclose(effects.sigma**2, walls.sigma**2 + 0.3**2 - sigma**2 + (0.2**2 - device.accuracy**2) / 3)
+    np.testing.assert_array_equal(effects.usable, distance <= 9.0)
