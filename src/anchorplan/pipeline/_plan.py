@@ -183,7 +183,8 @@ def plan_design(scenario: Scenario, seed: int, steps: ResolvedSteps, chunk_size:
             pair_effects[group.device.name] = screen_effects(environment, candidates.positions, tags, group.device)
         context = SearchContext(tags, group.device, group.n_repeats, sim.bias_mode,
                                 tuple(scenario.target.error_thresholds), int(combination_key(seed, group.index)),
-                                pair_effects.get(group.device.name))
+                                pair_effects.get(group.device.name),
+                                scenario.environment.bounds if sim.bounded else None)
         field_name = f"arrangements[{index}]"
         try:
             finalists = tuple(strategy(group.n_anchors, candidates, strategy_domain(scenario), context=context, **options))
