@@ -163,3 +163,42 @@ def test_anchor_count_maps_when_the_errors_carry_counts(run, tmp_path):
     mine = errors[errors.combination == run.best.combination]
     worst = mine.groupby(["x", "y"])["n_anchors_los"].min()  # the height that sees the fewest
     np.testing.assert_array_equal(csv.set_index(["x", "y"])["n_anchors_los"].to_numpy(), worst.to_numpy())
+
+
+#: A 10 × 6 m site split by a concrete wall with a door; a 20 dB link margin loses most ranges through it.
+TINY_SITE = {
+    "name": "tiny-site",
+    "site": {
+        "outline": [[0, 0], [10, 0], [10, 6], [0, 6]],
+        "walls": [{"id": "middle", "points": [[4, 0], [4, 6]], "thickness": 0.2, "material": "concrete",
+                   "openings": [{"position": 2.0, "width": 1.0}]}],
+        "tag_regions": [{"heights": [1.0, 1.5], "spacing": 2.0}],
+        "anchor_places": {"walls": [{"walls": "outer", "heights": [2.0, 2.8], "spacing": 2.0}]},
+    },
+    "arrangements": [{"strategy": "even-fill"}],
+    "anchors": {"minimum": 4, "maximum": 5},
+    "target": {"error_thresholds": [0.3]},
+    "devices": [{"name": "short", "accuracy": 0.1, "sigma_bin_edges": [0.0, 20.0], "sigma": [0.03], "link_margin": 20.0}],
+    "simulation": {"repeats": [3], "solvers": ["levenberg-marquardt"]},
+    "seed": 5,
+}
+
+
+def test_a_site_run_maps_the_anchor_counts_and_draws_its_walls(tmp_path):
+    from anchorplan.frontends._heatmap_figures import MATERIAL_COLOURS
+
+    result = ap.design(ap.Scenario.model_validate(TINY_SITE))
+    folder = ap.write_results(result, tmp_path / "out", figures=True)
+    for stem in ("heatmap_anchors-los", "heatmap_anchors-in-range", "heatmap_F-0.3m_even-fill", "site_plan"):
+        assert (folder / f"{stem}.png").is_file(), stem
+    errors = pd.read_parquet(folder / "errors.parquet")
+    csv = pd.read_csv(folder / "heatmap_anchors-in-range.csv")
+    mine = errors[errors.combination == csv["combination"].iloc[0]]
+    np.testing.assert_array_equal(csv["n_anchors_in_range"].to_numpy(),
+                                  mine.groupby(["x", "y"])["n_anchors_in_range"].min().to_numpy())
+    data = embedded_data(folder / "report.html")["heatmaps"]
+    assert [q["quantity"] for q in data["quantities"]] == ["mean_error", "p95_error", "F_0.3", "n_anchors_los",
+                                                          "n_anchors_in_range"]
+    walls = data["plan"]["walls"]
+    assert [w["material"] for w in walls] == ["concrete"] * 5 and walls[-1]["colour"] == MATERIAL_COLOURS["concrete"]
+    np.testing.assert_allclose(data["plan"]["openings"], [[[4, 2], [4, 3]]])
