@@ -133,7 +133,7 @@ def test_site_drawing_has_every_wall_opening_and_obstacle():
     from anchorplan.frontends._heatmap_figures import MATERIAL_COLOURS, candidate_places, plot_site_plan
 
     environment = small_site()
-    scenario = SimpleNamespace(environment=environment)
+    scenario = SimpleNamespace(site=environment.site, environment=environment)
     plan = plan_drawing(scenario)
     np.testing.assert_array_equal(plan.outline[0], [[0, 0], [10, 0], [10, 6], [0, 6], [0, 0]])
     materials = [material for _, _, material in plan.walls]

@@ -36,7 +36,7 @@ class PlanDrawing:
     outline : tuple of (n, 2) arrays [m]
         Closed rings: the outer boundary first, then holes.
     walls : tuple of ((n, 2) array [m], thickness [m], material name)
-        Interior walls as polylines.
+        Wall pieces, outer and interior, as polylines (centre lines).
     openings : tuple of (2, 2) arrays [m]
         Doors and windows: the stretch of wall left open.
     obstacles : tuple of ((n, 2) array [m], material name)
@@ -54,9 +54,8 @@ class PlanDrawing:
 
 def plan_drawing(scenario: Any) -> PlanDrawing:
     """The plan of a scenario: a site's (:func:`site_drawing`), else the box's rectangle (x, y) [m]."""
-    environment = getattr(scenario, "environment", None)
-    if getattr(environment, "site", None) is not None:
-        return site_drawing(environment)
+    if getattr(scenario, "site", None) is not None:
+        return site_drawing(scenario.environment)
     low, high = scenario.domain.minimum, scenario.domain.maximum
     ring = np.array([[low[0], low[1]], [high[0], low[1]], [high[0], high[1]], [low[0], high[1]], [low[0], low[1]]])
     return PlanDrawing(outline=(ring,))
@@ -79,15 +78,11 @@ def site_drawing(environment: Any) -> PlanDrawing:
 
 
 def candidate_places(scenario: Any) -> tuple[np.ndarray, np.ndarray]:
-    """Every candidate anchor place of a scenario, its environment's or else the box faces':
+    """Every candidate anchor place of a scenario (:func:`~anchorplan.pipeline._strategies.scenario_candidates`):
     positions (n, 3) [m] and the surface of each (a face, ``wall:<id>``, ``ceiling``, ``point``)."""
-    environment = getattr(scenario, "environment", None)
-    if hasattr(environment, "candidate_places"):
-        candidates = environment.candidate_places()
-    else:
-        from anchorplan.pipeline._strategies import build_candidates
+    from anchorplan.pipeline._strategies import scenario_candidates
 
-        candidates = build_candidates(scenario.anchor_places, scenario.domain)
+    candidates = scenario_candidates(scenario)
     return candidates.positions, candidates.planes
 
 
