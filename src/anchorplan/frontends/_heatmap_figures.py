@@ -103,7 +103,8 @@ MATERIAL_COLOURS = {"concrete": "#555555", "brick": "#b5523b", "plasterboard": "
 
 
 #: Colours of materials without one of their own, in turn (matplotlib's tab10).
-OTHER_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf")
+OTHER_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22",
+                 "#17becf")
 
 
 def material_colours(names: Sequence[str]) -> dict[str, str]:
@@ -378,7 +379,8 @@ def write_heatmaps(result: DesignResult, folder: str | Path, figures: bool = Tru
         written.append(path)
     title = (f"{result.scenario.name}: plan, recommended anchors ({best.arrangement}, N = {best.n_anchors}, "
              f"{best.device})")
-    fig = plot_site_plan(plan, candidate_places(result.scenario), np.asarray(best.anchor_positions), result.tag_positions, title)
+    fig = plot_site_plan(plan, candidate_places(result.scenario), np.asarray(best.anchor_positions), result.tag_positions,
+                         title)
     written.append(_save(fig, folder / "site_plan.png"))
     return written
 

@@ -210,7 +210,8 @@ def heatmap_data(result: DesignResult, recommended: int) -> dict[str, Any]:
         key = (heatmap.recommended, str(row["arrangement"]))
         if key not in seen:
             seen.add(key)
-            anchors = result.anchors_of(str(row["arrangement"]), int(row["n_anchors"]), str(row["device"]), int(row["repeats"]))
+            anchors = result.anchors_of(str(row["arrangement"]), int(row["n_anchors"]), str(row["device"]),
+                                        int(row["repeats"]))
             label = configuration_label(row, recommended)
             configurations.append({"combination": int(row["combination"]), "anchors": _plain(anchors[:, :2]),
                                    "title": f"recommended: {label.removesuffix(' (recommended)')}" if heatmap.recommended
@@ -227,8 +228,8 @@ def heatmap_data(result: DesignResult, recommended: int) -> dict[str, Any]:
     return {
         "threshold": threshold, "configurations": configurations, "quantities": list(quantities.values()),
         "plan": {"outline": [_plain(ring) for ring in plan.outline],
-                 "walls": [{"points": _plain(points), "thickness": thickness, "material": material, "colour": colours[material]}
-                           for points, thickness, material in plan.walls],
+                 "walls": [{"points": _plain(points), "thickness": thickness, "material": material,
+                            "colour": colours[material]} for points, thickness, material in plan.walls],
                  "openings": [_plain(segment) for segment in plan.openings],
                  "obstacles": [{"points": _plain(points), "material": material, "colour": colours[material]}
                                for points, material in plan.obstacles],
