@@ -132,8 +132,8 @@ def render_report(data: dict[str, Any]) -> str:
     return page_start(title, css) + f"""<p>{html.escape(meta['description'])}</p>
 <p class="meta">anchorplan {html.escape(meta['version'])} · seed {meta['seed']} · {meta['n_tags']} tag points ·
 {meta['n_combinations']} combinations · objective: {html.escape(meta['objective'])}</p>
-<nav><a href="#recommendation">recommendation</a> · <a href="#room">3-D view</a> · <a href="#heatmaps">heat maps</a> · <a href="#curves">ECDF and F(N)</a> ·
-<a href="#comparisons">comparisons</a> · <a href="#cdf-maps">CDF maps</a> · <a href="#table">combinations</a> ·
+<nav><a href="#recommendation">recommendation</a> · <a href="#room">3-D view</a> · <a href="#heatmaps">heat maps</a> ·
+<a href="#curves">ECDF and F(N)</a> · <a href="#comparisons">comparisons</a> · <a href="#cdf-maps">CDF maps</a> · <a href="#table">combinations</a> ·
 <a href="#scenario">scenario</a></nav></header>
 <main>
 <section id="recommendation"><h2>Recommendation</h2>

@@ -288,8 +288,9 @@ def write_results(result: DesignResult, folder: str | Path, figures: bool = True
     (every anchor of every arrangement and N), ``placement_search.csv`` (with a searched
     arrangement: every Monte-Carlo-confirmed finalist, screened against simulated), the heat
     maps over the plan (``heatmap_*.csv``, with figures ``heatmap_*.png`` and ``site_plan.png``:
-    :func:`anchorplan.frontends._heatmap_figures.write_heatmaps`) and the PNG figures, and ``report.html`` (:func:`anchorplan.frontends.report.write_report`, built from
-    the files just written, so ``anchorplan report`` rebuilds the same file).
+    :func:`anchorplan.frontends._heatmap_figures.write_heatmaps`) and the PNG figures, and
+    ``report.html`` (:func:`anchorplan.frontends.report.write_report`, built from the files
+    just written, so ``anchorplan report`` rebuilds the same file).
 
     Parameters
     ----------
@@ -311,9 +312,8 @@ def write_results(result: DesignResult, folder: str | Path, figures: bool = True
         layouts_table(result).to_csv(staging / "layouts.csv", index=False)
         if result.placement_search is not None:
             result.placement_search.to_csv(staging / "placement_search.csv", index=False)
-        from anchorplan.frontends.comparisons import write_comparisons
-
         from anchorplan.frontends._heatmap_figures import write_heatmaps
+        from anchorplan.frontends.comparisons import write_comparisons
 
         tasks = [lambda: write_comparisons(result, staging, figures=figures),
                  lambda: write_heatmaps(result, staging, figures=figures)]
