@@ -1,0 +1,372 @@
+"""Motion terms of a device fitted from a dynamic run with ground truth (``calibrate --dynamic``).
+
+Input: a dynamic experiment (the file ``validate`` reads: anchors, a trajectory, ranges with
+times, optionally ``tag_height``) and its device, whose static bias line and σ are taken as
+known. The residual of a range stamped t to anchor a_k is
+
+    e(L) = r − [d(t − L) + bias_offset + bias_scale · d(t − L)],   d(t) = ‖p(t) − a_k‖,
+
+p(t) the truth interpolated linearly (z = tag height when planar). Only ranges taken while the
+tag moves (true speed ≥ ``min_speed``) are used: at rest latency is invisible and the device
+has no motion terms to show.
+
+Fit (:mod:`anchorplan.calibration._dynamic_fit` for the pieces):
+
+* latency L̂ [s]: the maximum of the mixture log-likelihood over a latency grid, refined by
+  golden-section search between the grid neighbours of the best grid point;
+* mixture at L̂: core mean μ (the bias in motion, beyond the static line) and σ, outlier
+  tails (weight, scale); σ_in_motion = √max(σ² − v_static, 0), v_static the mean static
+  variance of the same ranges under the device (σ(d)² + A²/3);
+* correlation time τ [s] = −Δt / ln ρ₁, ρ₁ the lag-1 autocorrelation of the core residuals
+  (posterior core probability > ½) over consecutive ranges of one anchor ≤ 1.5 Δt apart,
+  Δt the update interval (median such gap).
+
+Intervals: moving-block bootstrap over the ranges in time order (errors are serially
+correlated, so resampling single ranges would be far too narrow). Blocks last
+``max(block_factor × τ̂, min_block)`` seconds; each replicate repeats the whole fit — latency
+by Gauss–Newton steps from L̂ with the mixture refitted (EM warm-started from the full-data
+fit), ρ₁ on the pairs inside the replicate's blocks — and the interval is the
+percentile interval of the replicates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from anchorplan.calibration._dynamic_fit import (
+    Mixture,
+    block_starts,
+    consecutive_pairs,
+    core_responsibility,
+    correlation_time,
+    fit_mixture,
+    lag1_correlation,
+    latency_profile,
+    pair_weights,
+    update_interval,
+    weights_from_starts,
+)
+from anchorplan.calibration._fit import Estimate
+from anchorplan.models._device import DeviceModel
+
+DEFAULT_LATENCY_GRID = (-0.2, 0.5, 0.01)
+"""Latency grid: first, last, step [s]."""
+DEFAULT_MIN_SPEED = 0.2
+"""Ranges with a true speed below this [m/s] are left out of the fit."""
+DEFAULT_REPLICATES = 200
+"""Block-bootstrap replicates [-]."""
+BLOCK_FACTOR = 10.0
+"""Bootstrap blocks last this many correlation times [-] ..."""
+MIN_BLOCK = 2.0
+"""... and at least this long [s]."""
+PAIR_GAP = 1.5
+"""Consecutive ranges of an anchor count as one AR(1) step when at most this many update intervals apart [-]."""
+_BOOT_ITERATIONS = 60
+_NEWTON_STEPS = 2
+_DERIVATIVE_STEP = 1e-3  # [s]
+_BOOT_TOLERANCE = 1e-8
+
+
+@dataclass(frozen=True)
+class RunRanges:
+    """Ranges of one dynamic run with the geometry to compute their true distances.
+
+    Attributes
+    ----------
+    time : (n,) array [s]
+        Stamp of each range, non-decreasing.
+    anchor : (n,) int array
+        Anchor index of each range.
+    range : (n,) array [m]
+    anchors : (K, 3) array [m]
+    truth_time : (m,) array [s], strictly increasing
+    truth : (m, 3) array [m]
+        Ground truth; z replaced by the tag height in a planar run.
+    """
+
+    time: np.ndarray
+    anchor: np.ndarray
+    range: np.ndarray
+    anchors: np.ndarray
+    truth_time: np.ndarray
+    truth: np.ndarray
+
+    def positions(self, times: np.ndarray) -> np.ndarray:
+        """Truth (…, 3) [m] linearly interpolated at ``times`` [s] (held at the ends)."""
+        t = np.asarray(times, float)
+        return np.stack([np.interp(t, self.truth_time, self.truth[:, i]) for i in range(3)], axis=-1)
+
+    def distances(self, latency: np.ndarray | float) -> np.ndarray:
+        """True distances (G, n) [m] at t − L for each latency L [s] of ``latency`` (G,)."""
+        lat = np.atleast_1d(np.asarray(latency, float))
+        where = self.positions(self.time[None, :] - lat[:, None])
+        return np.linalg.norm(where - self.anchors[self.anchor][None, :, :], axis=-1)
+
+    def speed(self) -> np.ndarray:
+        """True speed (n,) [m/s] at each range's stamp (finite differences of the truth)."""
+        velocity = np.gradient(self.truth, self.truth_time, axis=0)
+        return np.linalg.norm(np.stack([np.interp(self.time, self.truth_time, velocity[:, i]) for i in range(3)], axis=-1), axis=-1)
+
+    def select(self, keep: np.ndarray) -> "RunRanges":
+        """The ranges where ``keep`` (n,) is true; the truth unchanged."""
+        return RunRanges(self.time[keep], self.anchor[keep], self.range[keep], self.anchors, self.truth_time, self.truth)
+
+
+def run_ranges_from_experiment(experiment: Any, *, drop_invalid: bool = False) -> RunRanges:
+    """:class:`RunRanges` of a measured dynamic :class:`~anchorplan.validation.Experiment`."""
+    from anchorplan._errors import InputError
+    from anchorplan.validation._measured import read_timed_ranges, read_trajectory
+
+    dynamic = experiment.dynamic
+    if dynamic is None or dynamic.measurements is None or dynamic.trajectory is None:
+        raise InputError("dynamic", None, "the experiment needs a dynamic part with trajectory and measurements files")
+    trajectory = read_trajectory(dynamic.trajectory)
+    timed = read_timed_ranges(dynamic.measurements, list(experiment.anchors), drop_invalid=drop_invalid)
+    truth = trajectory.positions.copy()
+    if experiment.tag_height is not None:
+        truth[:, 2] = experiment.tag_height
+    inside = (timed.time >= trajectory.time[0]) & (timed.time <= trajectory.time[-1])
+    return RunRanges(
+        timed.time[inside], timed.anchor_index[inside], timed.range[inside],
+        np.array(list(experiment.anchors.values()), float), trajectory.time, truth,
+    )
+
+
+@dataclass(frozen=True)
+class MotionFit:
+    """Motion terms fitted to one run (or the runs of one condition), with intervals.
+
+    Every :class:`Estimate` holds the value and its block-bootstrap percentile interval at
+    ``confidence``. Units: latency, correlation_time, update_interval [s]; mean, sigma,
+    sigma_in_motion, scales [m]; probabilities, rho [-].
+    """
+
+    latency: Estimate
+    mean: Estimate
+    sigma: Estimate
+    sigma_in_motion: Estimate
+    positive_probability: Estimate
+    positive_scale: Estimate
+    negative_probability: Estimate
+    negative_scale: Estimate
+    rho: Estimate
+    correlation_time: Estimate
+    update_interval: float
+    static_sigma: float
+    n_ranges: int
+    duration: float
+    block_length: float
+    n_replicates: int
+    confidence: float
+    tails: str
+    profile: tuple[np.ndarray, np.ndarray] = field(repr=False)
+
+    @property
+    def outlier_probability(self) -> Estimate:
+        """Both tails together [-] (the value; the interval of the larger tail's probability widened by the other's value)."""
+        p, n = self.positive_probability, self.negative_probability
+        return Estimate(p.value + n.value, p.low + n.low, p.high + n.high)
+
+    def dominant_tail(self) -> str:
+        """``"positive"`` or ``"negative"``: the tail holding more of the ranges."""
+        return "negative" if self.negative_probability.value > self.positive_probability.value else "positive"
+
+    def estimates(self) -> dict[str, Estimate]:
+        """Name → estimate, in report order."""
+        return {
+            "latency": self.latency, "mean": self.mean, "sigma": self.sigma, "sigma_in_motion": self.sigma_in_motion,
+            "positive_probability": self.positive_probability, "positive_scale": self.positive_scale,
+            "negative_probability": self.negative_probability, "negative_scale": self.negative_scale,
+            "rho": self.rho, "correlation_time": self.correlation_time,
+        }
+
+    def report(self) -> dict[str, Any]:
+        """Plain-YAML report: every estimate with its interval, and how it was fitted."""
+        out: dict[str, Any] = {name: e.as_dict() for name, e in self.estimates().items()}
+        out.update({
+            "update_interval": self.update_interval, "static_sigma": self.static_sigma, "n_ranges": self.n_ranges,
+            "duration": self.duration, "block_length": self.block_length, "n_replicates": self.n_replicates,
+            "confidence": self.confidence, "tails": self.tails,
+        })
+        return out
+
+
+def residuals(data: RunRanges, device: DeviceModel, latency: np.ndarray | float) -> np.ndarray:
+    """Residuals (G, n) [m] of the ranges against the device's static bias line, for each latency [s]."""
+    return data.range[None, :] - device.biased(data.distances(latency))
+
+
+def static_variance(data: RunRanges, device: DeviceModel) -> float:
+    """Mean static range variance [m²] the device already gives these ranges: σ(d)² + A²/3."""
+    d = data.distances(0.0)[0]
+    return float(np.mean(device.sigma_at(d) ** 2) + device.accuracy**2 / 3.0)
+
+
+def _golden(objective, low: float, high: float, tolerance: float) -> float:
+    ratio = (np.sqrt(5.0) - 1.0) / 2.0
+    a, b = low, high
+    c, d = b - ratio * (b - a), a + ratio * (b - a)
+    fc, fd = objective(c), objective(d)
+    while b - a > tolerance:
+        if fc > fd:
+            b, d, fd = d, c, fc
+            c = b - ratio * (b - a)
+            fc = objective(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + ratio * (b - a)
+            fd = objective(d)
+    return 0.5 * (a + b)
+
+
+def _point_fit(data: RunRanges, device: DeviceModel, grid: np.ndarray, tails: str) -> tuple[float, Mixture, np.ndarray]:
+    profile = latency_profile(residuals(data, device, grid), tails=tails, iterations=200, tolerance=1e-9)
+    best = int(np.argmax(profile[:, 7]))
+    step = grid[1] - grid[0] if grid.size > 1 else 0.0
+    if step > 0:
+        def objective(latency: float) -> float:
+            return fit_mixture(residuals(data, device, latency)[0], tails=tails).log_likelihood
+
+        latency = _golden(objective, grid[max(best - 1, 0)], grid[min(best + 1, grid.size - 1)], 1e-4)
+    else:
+        latency = float(grid[best])
+    return latency, fit_mixture(residuals(data, device, latency)[0], tails=tails), profile[:, 7]
+
+
+def _replicate_latency(
+    data: RunRanges, device: DeviceModel, latency: float, weights: np.ndarray, start: np.ndarray, tails: str
+) -> tuple[float, np.ndarray, Mixture]:
+    """Latency, residuals and mixture of one bootstrap replicate, from the full-data latency.
+
+    Gauss–Newton steps on the core: with g = ∂e/∂L (central difference, 1 ms), the core's
+    weighted least squares of e(L̂) = μ − ΔL · g gives ΔL; the mixture is refitted at the new
+    latency (EM warm-started) and the step repeated (``_NEWTON_STEPS`` times). A full grid
+    search per replicate would give the same maximum at many times the cost.
+    """
+    lat = latency
+    e = residuals(data, device, lat)[0]
+    mix = _warm_mixture(e, weights, start, tails)
+    for _ in range(_NEWTON_STEPS):
+        around = residuals(data, device, np.array([lat - _DERIVATIVE_STEP, lat + _DERIVATIVE_STEP]))
+        g = (around[1] - around[0]) / (2 * _DERIVATIVE_STEP)
+        w = weights * core_responsibility(e, mix)
+        design = np.column_stack([np.ones_like(g), g]) * np.sqrt(w)[:, None]
+        coefficients, *_ = np.linalg.lstsq(design, e * np.sqrt(w), rcond=None)
+        lat = lat - float(coefficients[1])
+        e = residuals(data, device, lat)[0]
+        mix = _warm_mixture(e, weights, mix.as_array(), tails)
+    return lat, e, mix
+
+
+def _warm_mixture(e: np.ndarray, weights: np.ndarray, start: np.ndarray, tails: str) -> Mixture:
+    return Mixture.from_array(
+        latency_profile(e[None, :], weights, tails=tails, start=start, iterations=_BOOT_ITERATIONS, tolerance=_BOOT_TOLERANCE)[0]
+    )
+
+
+def _rho(e: np.ndarray, mixture: Mixture, first: np.ndarray, second: np.ndarray, weights: np.ndarray | None = None) -> float:
+    core = core_responsibility(e, mixture) > 0.5
+    both = core[first] & core[second]
+    w = both.astype(float) if weights is None else weights * both
+    return lag1_correlation(e, mixture.mean, first, second, w)
+
+
+def _interval(values: np.ndarray, confidence: float) -> tuple[float, float]:
+    finite = values[np.isfinite(values)]
+    if finite.size == 0:
+        return float("nan"), float("nan")
+    tail = 50.0 * (1.0 - confidence)
+    low, high = np.percentile(finite, [tail, 100.0 - tail])
+    return float(low), float(high)
+
+
+def fit_motion(
+    data: RunRanges,
+    device: DeviceModel,
+    *,
+    latency_grid: tuple[float, float, float] = DEFAULT_LATENCY_GRID,
+    min_speed: float = DEFAULT_MIN_SPEED,
+    n_replicates: int = DEFAULT_REPLICATES,
+    block_length: float | None = None,
+    confidence: float = 0.95,
+    tails: str = "both",
+    seed: int = 0,
+) -> MotionFit:
+    """Fit latency, core σ and mean, outlier tails and correlation time to a moving tag's ranges.
+
+    Parameters
+    ----------
+    data : RunRanges
+    device : DeviceModel
+        Static model: its bias line is subtracted, its σ and A are the static variance.
+    latency_grid : (first, last, step) [s]
+    min_speed : float [m/s]
+        Ranges of a slower tag are left out.
+    n_replicates : int
+        Block-bootstrap replicates (0: no intervals, NaN bounds).
+    block_length : float [s] or None
+        Bootstrap block duration; None: max(BLOCK_FACTOR × τ̂, MIN_BLOCK).
+    confidence : float
+        Level of the percentile intervals.
+    tails : {"both", "positive", "negative", "none"}
+    seed : int
+        Seed of the bootstrap.
+
+    Returns
+    -------
+    MotionFit
+    """
+    from anchorplan._errors import InputError
+
+    moving = data.speed() >= min_speed
+    if moving.sum() < 20:
+        raise InputError("ranges", int(moving.sum()), f"too few ranges taken while moving (true speed ≥ {min_speed:g} m/s) to fit motion terms")
+    sub = data.select(moving)
+    first_l, last_l, step = latency_grid
+    grid = np.arange(first_l, last_l + 0.5 * step, step)
+    latency, mixture, loglik = _point_fit(sub, device, grid, tails)
+    interval = update_interval(sub.time, sub.anchor)
+    first, second = consecutive_pairs(sub.time, sub.anchor, PAIR_GAP * interval)
+    e_hat = residuals(sub, device, latency)[0]
+    rho = _rho(e_hat, mixture, first, second)
+    tau = correlation_time(rho, interval)
+    v_static = static_variance(sub, device)
+    in_motion = float(np.sqrt(max(mixture.sigma**2 - v_static, 0.0)))
+    duration = float(sub.time[-1] - sub.time[0])
+    n = sub.time.size
+    block_s = block_length if block_length is not None else max(BLOCK_FACTOR * (tau if np.isfinite(tau) else 0.0), MIN_BLOCK)
+    block = int(min(max(round(block_s * n / max(duration, 1e-9)), 1), n))
+
+    values = {k: float("nan") for k in ("latency", "mean", "sigma", "sigma_in_motion", "positive_probability",
+                                        "positive_scale", "negative_probability", "negative_scale", "rho", "correlation_time")}
+    values.update(latency=latency, mean=mixture.mean, sigma=mixture.sigma, sigma_in_motion=in_motion,
+                  positive_probability=mixture.positive_probability, positive_scale=mixture.positive_scale,
+                  negative_probability=mixture.negative_probability, negative_scale=mixture.negative_scale,
+                  rho=rho, correlation_time=tau)
+    replicates = {k: np.full(n_replicates, np.nan) for k in values}
+    if n_replicates > 0:
+        start = mixture.as_array()
+        starts = block_starts(n, block, n_replicates, np.random.default_rng(seed))
+        for r in range(n_replicates):
+            w = weights_from_starts(starts[r], block)
+            lat, e, mix = _replicate_latency(sub, device, latency, w, start, tails)
+            pr = _rho(e, mix, first, second, pair_weights(starts[r], first, second, block))
+            replicates["latency"][r] = lat
+            replicates["mean"][r] = mix.mean
+            replicates["sigma"][r] = mix.sigma
+            replicates["sigma_in_motion"][r] = np.sqrt(max(mix.sigma**2 - v_static, 0.0))
+            replicates["positive_probability"][r] = mix.positive_probability
+            replicates["positive_scale"][r] = mix.positive_scale
+            replicates["negative_probability"][r] = mix.negative_probability
+            replicates["negative_scale"][r] = mix.negative_scale
+            replicates["rho"][r] = pr
+            replicates["correlation_time"][r] = correlation_time(pr, interval)
+    estimates = {k: Estimate(v, *_interval(replicates[k], confidence)) for k, v in values.items()}
+    return MotionFit(
+        **estimates, update_interval=interval, static_sigma=float(np.sqrt(v_static)), n_ranges=int(n),
+        duration=duration, block_length=float(block * duration / max(n, 1)), n_replicates=int(n_replicates),
+        confidence=float(confidence), tails=tails, profile=(grid, loglik),
+    )
