@@ -140,12 +140,16 @@ class MotionFit:
     """Motion terms fitted to one run (or the runs of one condition), with intervals.
 
     Every :class:`Estimate` holds the value and its block-bootstrap percentile interval at
-    ``confidence``. Units: latency, correlation_time, update_interval [s]; mean, sigma,
-    sigma_in_motion, scales [m]; probabilities, rho [-].
+    ``confidence``. Units: latency, correlation_time, update_interval [s]; mean, anchor_spread,
+    sigma, sigma_in_motion, scales [m]; probabilities, rho [-]. ``mean`` is the core mean of
+    the residuals (the bias in motion beyond the static line), ``anchor_spread`` the standard
+    deviation of the anchors' core means (compare A/√3), ``sigma`` the core scatter within an
+    anchor.
     """
 
     latency: Estimate
     mean: Estimate
+    anchor_spread: Estimate
     sigma: Estimate
     sigma_in_motion: Estimate
     positive_probability: Estimate
@@ -177,7 +181,7 @@ class MotionFit:
     def estimates(self) -> dict[str, Estimate]:
         """Name → estimate, in report order."""
         return {
-            "latency": self.latency, "mean": self.mean, "sigma": self.sigma, "sigma_in_motion": self.sigma_in_motion,
+            "latency": self.latency, "mean": self.mean, "anchor_spread": self.anchor_spread, "sigma": self.sigma, "sigma_in_motion": self.sigma_in_motion,
             "positive_probability": self.positive_probability, "positive_scale": self.positive_scale,
             "negative_probability": self.negative_probability, "negative_scale": self.negative_scale,
             "rho": self.rho, "correlation_time": self.correlation_time,
@@ -199,10 +203,22 @@ def residuals(data: RunRanges, device: DeviceModel, latency: np.ndarray | float)
     return data.range[None, :] - device.biased(data.distances(latency))
 
 
-def static_variance(data: RunRanges, device: DeviceModel) -> float:
-    """Mean static range variance [m²] the device already gives these ranges: σ(d)² + A²/3."""
+def static_variance(data: RunRanges, device: DeviceModel, bias_mode: str = "per-pair") -> float:
+    """Mean range variance [m²] about each anchor's mean that the static device already gives.
+
+    σ(d)² always; plus the accuracy term's variance (A²/3, the same for 'normal'; the samples'
+    variance for 'empirical') in 'per-measurement' mode only: 'per-pair' draws it once per
+    anchor for a whole run (``ranging.motion_ranges``), an offset of the anchor's mean, which
+    the fit's per-anchor core means absorb.
+    """
     d = data.distances(0.0)[0]
-    return float(np.mean(device.sigma_at(d) ** 2) + device.accuracy**2 / 3.0)
+    variance = float(np.mean(device.sigma_at(d) ** 2))
+    if bias_mode == "per-measurement":
+        if device.accuracy_distribution == "empirical" and device.accuracy_samples:
+            variance += float(np.var(device.accuracy_samples))
+        else:
+            variance += device.accuracy**2 / 3.0
+    return variance
 
 
 def _golden(objective, low: float, high: float, tolerance: float) -> float:
@@ -223,17 +239,17 @@ def _golden(objective, low: float, high: float, tolerance: float) -> float:
 
 
 def _point_fit(data: RunRanges, device: DeviceModel, grid: np.ndarray, tails: str) -> tuple[float, Mixture, np.ndarray]:
-    profile = latency_profile(residuals(data, device, grid), tails=tails, iterations=200, tolerance=1e-9)
+    profile = latency_profile(residuals(data, device, grid), group=data.anchor, tails=tails, iterations=200, tolerance=1e-9)
     best = int(np.argmax(profile[:, 7]))
     step = grid[1] - grid[0] if grid.size > 1 else 0.0
     if step > 0:
         def objective(latency: float) -> float:
-            return fit_mixture(residuals(data, device, latency)[0], tails=tails).log_likelihood
+            return fit_mixture(residuals(data, device, latency)[0], group=data.anchor, tails=tails).log_likelihood
 
         latency = _golden(objective, grid[max(best - 1, 0)], grid[min(best + 1, grid.size - 1)], 1e-4)
     else:
         latency = float(grid[best])
-    return latency, fit_mixture(residuals(data, device, latency)[0], tails=tails), profile[:, 7]
+    return latency, fit_mixture(residuals(data, device, latency)[0], group=data.anchor, tails=tails), profile[:, 7]
 
 
 def _replicate_latency(
@@ -248,30 +264,39 @@ def _replicate_latency(
     """
     lat = latency
     e = residuals(data, device, lat)[0]
-    mix = _warm_mixture(e, weights, start, tails)
+    mix = _warm_mixture(e, data.anchor, weights, start, tails)
+    n_anchors = data.anchors.shape[0]
     for _ in range(_NEWTON_STEPS):
         around = residuals(data, device, np.array([lat - _DERIVATIVE_STEP, lat + _DERIVATIVE_STEP]))
         g = (around[1] - around[0]) / (2 * _DERIVATIVE_STEP)
-        w = weights * core_responsibility(e, mix)
-        design = np.column_stack([np.ones_like(g), g]) * np.sqrt(w)[:, None]
-        coefficients, *_ = np.linalg.lstsq(design, e * np.sqrt(w), rcond=None)
-        lat = lat - float(coefficients[1])
+        w = np.sqrt(weights * core_responsibility(e, mix, data.anchor))
+        # e = μ_anchor − ΔL · g: one intercept per anchor, one common slope.
+        design = np.column_stack([np.eye(n_anchors)[data.anchor], g]) * w[:, None]
+        coefficients, *_ = np.linalg.lstsq(design, e * w, rcond=None)
+        lat = lat - float(coefficients[-1])
         e = residuals(data, device, lat)[0]
-        mix = _warm_mixture(e, weights, mix.as_array(), tails)
+        mix = _warm_mixture(e, data.anchor, weights, mix.as_array(), tails)
     return lat, e, mix
 
 
-def _warm_mixture(e: np.ndarray, weights: np.ndarray, start: np.ndarray, tails: str) -> Mixture:
-    return Mixture.from_array(
-        latency_profile(e[None, :], weights, tails=tails, start=start, iterations=_BOOT_ITERATIONS, tolerance=_BOOT_TOLERANCE)[0]
-    )
+def _warm_mixture(e: np.ndarray, group: np.ndarray, weights: np.ndarray, start: np.ndarray, tails: str) -> Mixture:
+    return fit_mixture(e, weights, group=group, tails=tails, start=start, iterations=_BOOT_ITERATIONS,
+                       tolerance=_BOOT_TOLERANCE)
 
 
-def _rho(e: np.ndarray, mixture: Mixture, first: np.ndarray, second: np.ndarray, weights: np.ndarray | None = None) -> float:
-    core = core_responsibility(e, mixture) > 0.5
+def _rho(e: np.ndarray, anchor: np.ndarray, mixture: Mixture, first: np.ndarray, second: np.ndarray,
+         weights: np.ndarray | None = None) -> float:
+    core = core_responsibility(e, mixture, anchor) > 0.5
     both = core[first] & core[second]
     w = both.astype(float) if weights is None else weights * both
-    return lag1_correlation(e, mixture.mean, first, second, w)
+    return lag1_correlation(e, np.asarray(mixture.group_means)[anchor], first, second, w)
+
+
+def _anchor_spread(mixture: Mixture, anchor: np.ndarray, weights: np.ndarray | None = None) -> float:
+    """Standard deviation [m] of the anchors' core means (those with ranges), ddof 1."""
+    present = np.bincount(anchor, weights=weights, minlength=len(mixture.group_means)) > 0
+    means = np.asarray(mixture.group_means)[present]
+    return float(np.std(means, ddof=1)) if means.size > 1 else float("nan")
 
 
 def _interval(values: np.ndarray, confidence: float) -> tuple[float, float]:
@@ -293,6 +318,7 @@ def fit_motion(
     block_length: float | None = None,
     confidence: float = 0.95,
     tails: str = "both",
+    bias_mode: str = "per-pair",
     seed: int = 0,
 ) -> MotionFit:
     """Fit latency, core σ and mean, outlier tails and correlation time to a moving tag's ranges.
@@ -312,6 +338,8 @@ def fit_motion(
     confidence : float
         Level of the percentile intervals.
     tails : {"both", "positive", "negative", "none"}
+    bias_mode : {"per-pair", "per-measurement"}
+        How the simulation draws the accuracy term (:func:`static_variance`).
     seed : int
         Seed of the bootstrap.
 
@@ -330,22 +358,24 @@ def fit_motion(
     latency, mixture, loglik = _point_fit(sub, device, grid, tails)
     interval = update_interval(sub.time, sub.anchor)
     first, second = consecutive_pairs(sub.time, sub.anchor, PAIR_GAP * interval)
-    e_hat = residuals(sub, device, latency)[0]
-    rho = _rho(e_hat, mixture, first, second)
-    tau = correlation_time(rho, interval)
-    v_static = static_variance(sub, device)
-    in_motion = float(np.sqrt(max(mixture.sigma**2 - v_static, 0.0)))
+    v_static = static_variance(sub, device, bias_mode)
+
+    def summary(lat: float, e: np.ndarray, mix: Mixture, weights: np.ndarray | None, pair_w: np.ndarray | None) -> dict[str, float]:
+        rho = _rho(e, sub.anchor, mix, first, second, pair_w)
+        return {
+            "latency": lat, "mean": mix.mean, "anchor_spread": _anchor_spread(mix, sub.anchor, weights),
+            "sigma": mix.sigma, "sigma_in_motion": float(np.sqrt(max(mix.sigma**2 - v_static, 0.0))),
+            "positive_probability": mix.positive_probability, "positive_scale": mix.positive_scale,
+            "negative_probability": mix.negative_probability, "negative_scale": mix.negative_scale,
+            "rho": rho, "correlation_time": correlation_time(rho, interval),
+        }
+
+    values = summary(latency, residuals(sub, device, latency)[0], mixture, None, None)
+    tau = values["correlation_time"]
     duration = float(sub.time[-1] - sub.time[0])
     n = sub.time.size
     block_s = block_length if block_length is not None else max(BLOCK_FACTOR * (tau if np.isfinite(tau) else 0.0), MIN_BLOCK)
     block = int(min(max(round(block_s * n / max(duration, 1e-9)), 1), n))
-
-    values = {k: float("nan") for k in ("latency", "mean", "sigma", "sigma_in_motion", "positive_probability",
-                                        "positive_scale", "negative_probability", "negative_scale", "rho", "correlation_time")}
-    values.update(latency=latency, mean=mixture.mean, sigma=mixture.sigma, sigma_in_motion=in_motion,
-                  positive_probability=mixture.positive_probability, positive_scale=mixture.positive_scale,
-                  negative_probability=mixture.negative_probability, negative_scale=mixture.negative_scale,
-                  rho=rho, correlation_time=tau)
     replicates = {k: np.full(n_replicates, np.nan) for k in values}
     if n_replicates > 0:
         start = mixture.as_array()
@@ -353,17 +383,8 @@ def fit_motion(
         for r in range(n_replicates):
             w = weights_from_starts(starts[r], block)
             lat, e, mix = _replicate_latency(sub, device, latency, w, start, tails)
-            pr = _rho(e, mix, first, second, pair_weights(starts[r], first, second, block))
-            replicates["latency"][r] = lat
-            replicates["mean"][r] = mix.mean
-            replicates["sigma"][r] = mix.sigma
-            replicates["sigma_in_motion"][r] = np.sqrt(max(mix.sigma**2 - v_static, 0.0))
-            replicates["positive_probability"][r] = mix.positive_probability
-            replicates["positive_scale"][r] = mix.positive_scale
-            replicates["negative_probability"][r] = mix.negative_probability
-            replicates["negative_scale"][r] = mix.negative_scale
-            replicates["rho"][r] = pr
-            replicates["correlation_time"][r] = correlation_time(pr, interval)
+            for k, v in summary(lat, e, mix, w, pair_weights(starts[r], first, second, block)).items():
+                replicates[k][r] = v
     estimates = {k: Estimate(v, *_interval(replicates[k], confidence)) for k, v in values.items()}
     return MotionFit(
         **estimates, update_interval=interval, static_sigma=float(np.sqrt(v_static)), n_ranges=int(n),
