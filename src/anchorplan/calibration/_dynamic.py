@@ -17,8 +17,9 @@ Fit (:mod:`anchorplan.calibration._dynamic_fit` for the pieces):
 * mixture at L̂: core mean μ (the bias in motion, beyond the static line) and σ, outlier
   tails (weight, scale); σ_in_motion = √max(σ² − v_static, 0), v_static the mean static
   variance of the same ranges under the device (σ(d)² + A²/3);
-* correlation time τ [s] = −Δt / ln ρ₁, ρ₁ the lag-1 autocorrelation of the core residuals
-  (posterior core probability > ½) over consecutive ranges of one anchor ≤ 1.5 Δt apart,
+* correlation time τ [s] = −Δt / ln ρ₁, ρ₁ the lag-1 autocovariance of the core residuals
+  (about their anchor's core mean) over the core variance σ²
+  (clear outliers, posterior core probability < ``CORE_SHARE``, left out) over consecutive ranges of one anchor ≤ 1.5 Δt apart,
   Δt the update interval (median such gap).
 
 Intervals: moving-block bootstrap over the ranges in time order (errors are serially
@@ -32,7 +33,7 @@ percentile interval of the replicates.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -50,7 +51,7 @@ from anchorplan.calibration._dynamic_fit import (
     weights_from_starts,
 )
 from anchorplan.calibration._fit import Estimate
-from anchorplan.models._device import DeviceModel
+from anchorplan.models._device import DeviceModel, MotionTerms
 
 DEFAULT_LATENCY_GRID = (-0.2, 0.5, 0.01)
 """Latency grid: first, last, step [s]."""
@@ -64,6 +65,10 @@ MIN_BLOCK = 2.0
 """... and at least this long [s]."""
 PAIR_GAP = 1.5
 """Consecutive ranges of an anchor count as one AR(1) step when at most this many update intervals apart [-]."""
+CORE_SHARE = 0.01
+"""A range enters the AR(1) estimate unless its posterior core probability is below this [-]:
+only clear outliers are left out; a stricter cut (½) would also drop the core's own far
+values and bias ρ₁ low (a truncated AR(1) is less correlated)."""
 _BOOT_ITERATIONS = 60
 _NEWTON_STEPS = 2
 _DERIVATIVE_STEP = 1e-3  # [s]
@@ -113,6 +118,33 @@ class RunRanges:
     def select(self, keep: np.ndarray) -> "RunRanges":
         """The ranges where ``keep`` (n,) is true; the truth unchanged."""
         return RunRanges(self.time[keep], self.anchor[keep], self.range[keep], self.anchors, self.truth_time, self.truth)
+
+
+RUN_GAP = 100.0
+"""Gap [s] put between runs fitted together (longer than any latency or AR(1) step)."""
+
+
+def combine_runs(runs: Sequence[RunRanges], latency_span: tuple[float, float]) -> RunRanges:
+    """Several runs as one: each trimmed to the ranges whose t − L stays inside its truth for
+    every L in ``latency_span`` (first, last) [s], then placed one after another in time
+    (``RUN_GAP`` apart) with their own anchors (an anchor of two runs is two groups: the
+    per-pair accuracy term is drawn per run)."""
+    low, high = latency_span
+    offset, first_anchor = 0.0, 0
+    times, anchors, ranges, anchor_positions, truth_time, truth = [], [], [], [], [], []
+    for run in runs:
+        keep = (run.time - high >= run.truth_time[0]) & (run.time - low <= run.truth_time[-1])
+        shift = offset - run.truth_time[0]
+        times.append(run.time[keep] + shift)
+        anchors.append(run.anchor[keep] + first_anchor)
+        ranges.append(run.range[keep])
+        anchor_positions.append(run.anchors)
+        truth_time.append(run.truth_time + shift)
+        truth.append(run.truth)
+        first_anchor += run.anchors.shape[0]
+        offset = float(truth_time[-1][-1]) + RUN_GAP
+    return RunRanges(np.concatenate(times), np.concatenate(anchors), np.concatenate(ranges),
+                     np.concatenate(anchor_positions), np.concatenate(truth_time), np.concatenate(truth))
 
 
 def run_ranges_from_experiment(experiment: Any, *, drop_invalid: bool = False) -> RunRanges:
@@ -253,7 +285,8 @@ def _point_fit(data: RunRanges, device: DeviceModel, grid: np.ndarray, tails: st
 
 
 def _replicate_latency(
-    data: RunRanges, device: DeviceModel, latency: float, weights: np.ndarray, start: np.ndarray, tails: str
+    data: RunRanges, device: DeviceModel, latency: float, weights: np.ndarray, start: np.ndarray, tails: str,
+    span: tuple[float, float],
 ) -> tuple[float, np.ndarray, Mixture]:
     """Latency, residuals and mixture of one bootstrap replicate, from the full-data latency.
 
@@ -269,11 +302,17 @@ def _replicate_latency(
     for _ in range(_NEWTON_STEPS):
         around = residuals(data, device, np.array([lat - _DERIVATIVE_STEP, lat + _DERIVATIVE_STEP]))
         g = (around[1] - around[0]) / (2 * _DERIVATIVE_STEP)
-        w = np.sqrt(weights * core_responsibility(e, mix, data.anchor))
-        # e = μ_anchor − ΔL · g: one intercept per anchor, one common slope.
-        design = np.column_stack([np.eye(n_anchors)[data.anchor], g]) * w[:, None]
-        coefficients, *_ = np.linalg.lstsq(design, e * w, rcond=None)
-        lat = lat - float(coefficients[-1])
+        w = weights * core_responsibility(e, mix, data.anchor)
+        # e = μ_anchor − ΔL · g: one intercept per anchor, one common slope (within-anchor WLS).
+        total = np.maximum(np.bincount(data.anchor, w, n_anchors), 1e-300)
+        g_c = g - (np.bincount(data.anchor, w * g, n_anchors) / total)[data.anchor]
+        e_c = e - (np.bincount(data.anchor, w * e, n_anchors) / total)[data.anchor]
+        information = float(np.sum(w * g_c * g_c))
+        if not information > 0:
+            break
+        # A step is kept within the latency grid's span (a window with little radial motion
+        # has a flat likelihood).
+        lat = float(np.clip(lat - np.sum(w * g_c * e_c) / information, *span))
         e = residuals(data, device, lat)[0]
         mix = _warm_mixture(e, data.anchor, weights, mix.as_array(), tails)
     return lat, e, mix
@@ -286,10 +325,10 @@ def _warm_mixture(e: np.ndarray, group: np.ndarray, weights: np.ndarray, start: 
 
 def _rho(e: np.ndarray, anchor: np.ndarray, mixture: Mixture, first: np.ndarray, second: np.ndarray,
          weights: np.ndarray | None = None) -> float:
-    core = core_responsibility(e, mixture, anchor) > 0.5
+    core = core_responsibility(e, mixture, anchor) > CORE_SHARE
     both = core[first] & core[second]
     w = both.astype(float) if weights is None else weights * both
-    return lag1_correlation(e, np.asarray(mixture.group_means)[anchor], first, second, w)
+    return lag1_correlation(e, np.asarray(mixture.group_means)[anchor], first, second, w, mixture.sigma**2)
 
 
 def _anchor_spread(mixture: Mixture, anchor: np.ndarray, weights: np.ndarray | None = None) -> float:
@@ -300,16 +339,17 @@ def _anchor_spread(mixture: Mixture, anchor: np.ndarray, weights: np.ndarray | N
 
 
 def _interval(values: np.ndarray, confidence: float) -> tuple[float, float]:
-    finite = values[np.isfinite(values)]
-    if finite.size == 0:
+    """Percentile interval of replicates; an infinite τ (ρ₁ ≥ 1) is a valid, largest value."""
+    known = values[~np.isnan(values)]
+    if known.size == 0:
         return float("nan"), float("nan")
-    tail = 50.0 * (1.0 - confidence)
-    low, high = np.percentile(finite, [tail, 100.0 - tail])
+    tail = 0.5 * (1.0 - confidence)
+    low, high = np.quantile(known, [tail, 1.0 - tail], method="inverted_cdf")
     return float(low), float(high)
 
 
 def fit_motion(
-    data: RunRanges,
+    data: RunRanges | Sequence[RunRanges],
     device: DeviceModel,
     *,
     latency_grid: tuple[float, float, float] = DEFAULT_LATENCY_GRID,
@@ -325,7 +365,8 @@ def fit_motion(
 
     Parameters
     ----------
-    data : RunRanges
+    data : RunRanges or sequence of RunRanges
+        One run, or several fitted together (:func:`combine_runs`).
     device : DeviceModel
         Static model: its bias line is subtracted, its σ and A are the static variance.
     latency_grid : (first, last, step) [s]
@@ -349,11 +390,12 @@ def fit_motion(
     """
     from anchorplan._errors import InputError
 
+    first_l, last_l, step = latency_grid
+    data = combine_runs([data] if isinstance(data, RunRanges) else list(data), (first_l, last_l))
     moving = data.speed() >= min_speed
     if moving.sum() < 20:
         raise InputError("ranges", int(moving.sum()), f"too few ranges taken while moving (true speed ≥ {min_speed:g} m/s) to fit motion terms")
     sub = data.select(moving)
-    first_l, last_l, step = latency_grid
     grid = np.arange(first_l, last_l + 0.5 * step, step)
     latency, mixture, loglik = _point_fit(sub, device, grid, tails)
     interval = update_interval(sub.time, sub.anchor)
@@ -382,7 +424,7 @@ def fit_motion(
         starts = block_starts(n, block, n_replicates, np.random.default_rng(seed))
         for r in range(n_replicates):
             w = weights_from_starts(starts[r], block)
-            lat, e, mix = _replicate_latency(sub, device, latency, w, start, tails)
+            lat, e, mix = _replicate_latency(sub, device, latency, w, start, tails, (first_l, last_l))
             for k, v in summary(lat, e, mix, w, pair_weights(starts[r], first, second, block)).items():
                 replicates[k][r] = v
     estimates = {k: Estimate(v, *_interval(replicates[k], confidence)) for k, v in values.items()}
@@ -391,3 +433,54 @@ def fit_motion(
         duration=duration, block_length=float(block * duration / max(n, 1)), n_replicates=int(n_replicates),
         confidence=float(confidence), tails=tails, profile=(grid, loglik),
     )
+
+
+MAX_CORRELATION_TIME = 3600.0
+"""A correlation time [s] written to a device file when ρ₁ ≥ 1 (errors that do not decorrelate within the run)."""
+
+
+def motion_terms(fit: MotionFit) -> MotionTerms:
+    """The fit as the simulator's :class:`~anchorplan.models.MotionTerms`.
+
+    latency clipped at 0 s (the simulator's range); sigma_in_motion as fitted; outliers: both
+    tails together — probability π_+ + π_−, exponential of the mean of the two scales
+    weighted by their probabilities. The simulator's outliers are *long* ranges only, so a
+    tail of short ranges is simulated with its size but the opposite sign (in a far, compact
+    anchor cluster the position error of a range off by ±x has about the same size).
+    """
+    p_pos, p_neg = fit.positive_probability.value, fit.negative_probability.value
+    p = p_pos + p_neg
+    scale = 0.0
+    if p > 0:
+        scale = (p_pos * np.nan_to_num(fit.positive_scale.value) + p_neg * np.nan_to_num(fit.negative_scale.value)) / p
+    tau = fit.correlation_time.value
+    return MotionTerms(
+        latency=max(float(fit.latency.value), 0.0),
+        sigma_in_motion=float(fit.sigma_in_motion.value),
+        outlier_probability=float(min(p, 1.0)) if scale > 0 else 0.0,
+        outlier_distribution="exponential",
+        outlier_scale=float(scale),
+        correlation_time=float(min(tau, MAX_CORRELATION_TIME)) if np.isfinite(tau) or tau == np.inf else 0.0,
+    )
+
+
+def motion_device(fit: MotionFit, device: DeviceModel, name: str, source: str = "") -> DeviceModel:
+    """``device`` with the fitted motion terms, and the bias in motion folded into its offset.
+
+    bias_offset ← bias_offset + μ (the residuals' core mean: how much longer, or shorter, than
+    the static line the ranges read in motion); accuracy, σ per bin and bias scale stay the
+    static calibration's. The fit report goes into ``calibration.motion``.
+    """
+    data = device.model_dump()
+    calibration = dict(device.calibration or {})
+    calibration["motion"] = fit.report()
+    data.update(
+        name=name,
+        description=(f"{device.description} Motion terms fitted by `anchorplan calibrate --dynamic` to "
+                     f"{fit.n_ranges} ranges in motion ({fit.duration:.0f} s).").strip(),
+        bias_offset=float(device.bias_offset + fit.mean.value),
+        motion=motion_terms(fit).model_dump(),
+        source=source or device.source,
+        calibration=calibration,
+    )
+    return DeviceModel.model_validate(data)

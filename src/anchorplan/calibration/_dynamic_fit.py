@@ -95,7 +95,7 @@ def _log_components(e: float, mu: float, p: np.ndarray) -> tuple[float, float, f
     return core, pos, neg
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _em(e: np.ndarray, group: np.ndarray, w: np.ndarray, start: np.ndarray, iterations: int, tolerance: float) -> np.ndarray:
     """EM from ``start``; returns (μ̄, σ, π_c, π_+, s_+, π_−, s_−, log-likelihood, μ_0 … μ_(K−1)).
 
@@ -150,6 +150,8 @@ def _em(e: np.ndarray, group: np.ndarray, w: np.ndarray, start: np.ndarray, iter
             wne += rn * e[i]
             wp_g[g] += rp
             wn_g[g] += rn
+        if not ll > -np.inf:
+            break  # no residual near the core: nothing to update
         wc = 0.0
         sum_mu2 = 0.0
         mean = 0.0
@@ -159,6 +161,8 @@ def _em(e: np.ndarray, group: np.ndarray, w: np.ndarray, start: np.ndarray, iter
             wc += wc_g[g]
             sum_mu2 += wc_g[g] * mus[g] * mus[g]
             mean += wc_g[g] * mus[g]
+        if not wc > 0.0:
+            break
         # Tails' distances from the new μ_g: Σ r (e − μ_g) = Σ r e − Σ_g μ_g Σ_(i in g) r.
         for g in range(n_groups):
             wpm += wp_g[g] * mus[g]
@@ -356,20 +360,30 @@ def update_interval(time: np.ndarray, anchor: np.ndarray) -> float:
 
 
 def lag1_correlation(
-    residual: np.ndarray, mean: np.ndarray | float, first: np.ndarray, second: np.ndarray, weights: np.ndarray | None = None
+    residual: np.ndarray,
+    mean: np.ndarray | float,
+    first: np.ndarray,
+    second: np.ndarray,
+    weights: np.ndarray | None = None,
+    variance: float | None = None,
 ) -> float:
     """Lag-1 autocorrelation ρ₁ [-] of residuals over pairs (first, second).
 
-        ρ₁ = Σ w (e_i − μ_i)(e_j − μ_j) / Σ w ½((e_i − μ_i)² + (e_j − μ_j)²)
+        ρ₁ = Σ w (e_i − μ_i)(e_j − μ_j) / (V Σ w)
 
-    ``mean``: μ [m], one value or one per residual (its anchor's core mean). The symmetric
-    denominator keeps |ρ₁| ≤ 1 for any weights.
+    ``mean``: μ [m], one value or one per residual (its anchor's core mean). ``variance`` V
+    [m²]: the core's σ² when given — an outlier that hides in the core adds variance but no
+    covariance (its excess is independent of its neighbours), so the sample variance would
+    bias ρ₁ low by the outliers' share of it; None: the sample variance of the pairs,
+    Σ w ½((e_i − μ_i)² + (e_j − μ_j)²) / Σ w.
     """
     w = np.ones(first.size) if weights is None else np.asarray(weights, float)
     centred = residual - mean
     a, b = centred[first], centred[second]
-    denominator = float(np.sum(w * 0.5 * (a * a + b * b)))
-    return float(np.sum(w * a * b) / denominator) if denominator > 0 else float("nan")
+    total = float(np.sum(w))
+    if variance is None:
+        variance = float(np.sum(w * 0.5 * (a * a + b * b))) / total if total > 0 else 0.0
+    return float(np.sum(w * a * b) / (variance * total)) if total > 0 and variance > 0 else float("nan")
 
 
 def correlation_time(rho: float, interval: float) -> float:

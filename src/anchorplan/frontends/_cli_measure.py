@@ -141,7 +141,9 @@ def _print_calibration(result, study) -> None:
 @app.command()
 @reports_input_errors
 def calibrate(
-    ranges: Path = typer.Argument(..., help="CSV: true_distance, range [m], optional anchor, condition."),
+    ranges: list[Path] = typer.Argument(
+        ..., help="CSV: true_distance, range [m], optional anchor, condition. With --dynamic: dynamic experiment YAML files."
+    ),
     out: Path = typer.Option(..., "--out", "-o", help="Device YAML to write (PNG and CSV reports go beside it)."),
     name: Optional[str] = typer.Option(None, "--name", help="Device name (default: the output file's stem)."),
     bins: Optional[str] = typer.Option(None, "--bins", help="σ bin edges [m], e.g. 0,5,10,15,20,25 (default: 5-m bins)."),
@@ -159,8 +161,30 @@ def calibrate(
         help="Drop invalid ranges (empty, NaN, ≤ 0, > 1000 m or > 2·true distance + 10 m) and report them per anchor, "
         "instead of stopping at the first.",
     ),
+    dynamic: bool = typer.Option(
+        False, "--dynamic",
+        help="Fit motion terms (latency, σ in motion, outliers, correlation time) to dynamic experiments with ground truth; "
+        "the static terms come from each experiment's device.",
+    ),
+    replicates: int = typer.Option(200, "--replicates", help="--dynamic: block-bootstrap replicates of the intervals."),
+    tails: str = typer.Option("both", "--tails", help="--dynamic: outlier tails of the mixture: both, positive, negative or none."),
+    min_speed: float = typer.Option(0.2, "--min-speed", help="--dynamic: ranges of a slower tag are left out [m/s]."),
+    block_length: Optional[float] = typer.Option(None, "--block-length", help="--dynamic: bootstrap block [s] (default: 10 correlation times, ≥ 2 s)."),
 ) -> None:
-    """Fit a device model (bias, accuracy A, σ per bin, with intervals) to measured ranges."""
+    """Fit a device model (bias, accuracy A, σ per bin, with intervals) to measured ranges.
+
+    With --dynamic: fit the motion terms of the experiments' device to moving-tag runs.
+    """
+    if dynamic:
+        from anchorplan.frontends._cli_dynamic_fit import calibrate_dynamic
+
+        return calibrate_dynamic(
+            ranges, out, name=name, seed=seed, confidence=confidence, drop_invalid=drop_invalid,
+            replicates=replicates, tails=tails, min_speed=min_speed, block_length=block_length, figures=figures,
+        )
+    if len(ranges) != 1:
+        raise InputError("ranges", len(ranges), "give exactly one ranges CSV (several files only with --dynamic)")
+    ranges = ranges[0]
     from anchorplan.calibration import calibrate_device, read_range_measurements, sample_size_study
     from anchorplan.calibration._parameters import check_fit_parameters, check_study_parameters
 
