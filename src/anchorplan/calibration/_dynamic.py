@@ -51,6 +51,8 @@ from anchorplan.calibration._dynamic_fit import (
     weights_from_starts,
 )
 from anchorplan.calibration._fit import Estimate
+from anchorplan.validation._epochs import epoch_labels
+from anchorplan.validation._measured import TimedRanges
 from anchorplan.models._device import DeviceModel, MotionTerms
 
 DEFAULT_LATENCY_GRID = (-0.2, 0.5, 0.01)
@@ -176,13 +178,17 @@ class MotionFit:
     sigma, sigma_in_motion, scales [m]; probabilities, rho [-]. ``mean`` is the core mean of
     the residuals (the bias in motion beyond the static line), ``anchor_spread`` the standard
     deviation of the anchors' core means (compare A/√3), ``sigma`` the core scatter within an
-    anchor.
+    anchor, split into the part common to an epoch's anchors (``sigma_common``) and the
+    independent part (``sigma_independent``, of which ``sigma_in_motion`` is what the static
+    σ does not explain).
     """
 
     latency: Estimate
     mean: Estimate
     anchor_spread: Estimate
     sigma: Estimate
+    sigma_common: Estimate
+    sigma_independent: Estimate
     sigma_in_motion: Estimate
     positive_probability: Estimate
     positive_scale: Estimate
@@ -199,6 +205,7 @@ class MotionFit:
     confidence: float
     tails: str
     profile: tuple[np.ndarray, np.ndarray] = field(repr=False)
+    independent_bins: tuple[tuple[float, float, int, float], ...] = ()
 
     @property
     def outlier_probability(self) -> Estimate:
@@ -213,7 +220,8 @@ class MotionFit:
     def estimates(self) -> dict[str, Estimate]:
         """Name → estimate, in report order."""
         return {
-            "latency": self.latency, "mean": self.mean, "anchor_spread": self.anchor_spread, "sigma": self.sigma, "sigma_in_motion": self.sigma_in_motion,
+            "latency": self.latency, "mean": self.mean, "anchor_spread": self.anchor_spread, "sigma": self.sigma,
+            "sigma_common": self.sigma_common, "sigma_independent": self.sigma_independent, "sigma_in_motion": self.sigma_in_motion,
             "positive_probability": self.positive_probability, "positive_scale": self.positive_scale,
             "negative_probability": self.negative_probability, "negative_scale": self.negative_scale,
             "rho": self.rho, "correlation_time": self.correlation_time,
@@ -226,6 +234,10 @@ class MotionFit:
             "update_interval": self.update_interval, "static_sigma": self.static_sigma, "n_ranges": self.n_ranges,
             "duration": self.duration, "block_length": self.block_length, "n_replicates": self.n_replicates,
             "confidence": self.confidence, "tails": self.tails,
+            "sigma_independent_by_distance": [
+                {"bin": [low, high], "n_ranges": n, "value": None if not np.isfinite(v) else v}
+                for low, high, n, v in self.independent_bins
+            ],
         })
         return out
 
@@ -323,12 +335,67 @@ def _warm_mixture(e: np.ndarray, group: np.ndarray, weights: np.ndarray, start: 
                        tolerance=_BOOT_TOLERANCE)
 
 
-def _rho(e: np.ndarray, anchor: np.ndarray, mixture: Mixture, first: np.ndarray, second: np.ndarray,
+def _independent_part(
+    e: np.ndarray, anchor: np.ndarray, epoch: np.ndarray, mixture: Mixture, weights: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Residuals less their epoch's common part, and the variance of the independent part.
+
+    With c_i = e_i − μ_(anchor i) and the core ranges (posterior > ½) of an epoch, d_i = c_i −
+    mean of the epoch's c. A part shared by every anchor of the epoch — an error of the
+    truth (RTK, lever arm, tag height), which with a compact anchor cluster and a far tag
+    projects nearly equally onto all ranges — cancels; for independent errors of variance
+    σ_ind², Var d = σ_ind² (1 − 1/n_e). Returns d (NaN outside usable epochs: n_e ≥ 2),
+    1 − 1/n_e per range, and σ_ind² = Σ w d² / Σ w (1 − 1/n_e).
+    """
+    w = np.ones(e.size) if weights is None else weights
+    core = core_responsibility(e, mixture, anchor) > 0.5
+    c = e - np.asarray(mixture.group_means)[anchor]
+    count = np.bincount(epoch, core.astype(float))
+    total = np.bincount(epoch, np.where(core, c, 0.0))
+    n_e = count[epoch]
+    usable = core & (n_e >= 2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        d = np.where(usable, c - total[epoch] / n_e, np.nan)
+        factor = np.where(usable, 1.0 - 1.0 / n_e, np.nan)
+    weight = np.where(usable, w, 0.0)
+    denominator = float(np.sum(weight * np.nan_to_num(factor)))
+    variance = float(np.sum(weight * np.nan_to_num(d) ** 2) / denominator) if denominator > 0 else float("nan")
+    return d, factor, variance
+
+
+def _rho(d: np.ndarray, factor: np.ndarray, variance: float, first: np.ndarray, second: np.ndarray,
          weights: np.ndarray | None = None) -> float:
-    core = core_responsibility(e, mixture, anchor) > CORE_SHARE
-    both = core[first] & core[second]
+    """ρ₁ of the independent parts d over consecutive pairs of an anchor, both usable.
+
+    The denominator is the model variance σ_ind² (1 − 1/n_e), not the sample variance: an
+    outlier hiding in the core adds variance but no covariance (see ``lag1_correlation``).
+    """
+    both = np.isfinite(d[first]) & np.isfinite(d[second])
     w = both.astype(float) if weights is None else weights * both
-    return lag1_correlation(e, np.asarray(mixture.group_means)[anchor], first, second, w, mixture.sigma**2)
+    if not np.any(w > 0):
+        return float("nan")
+    expected = variance * float(np.sum(w * np.nan_to_num(0.5 * (factor[first] + factor[second]))) / np.sum(w))
+    return lag1_correlation(np.nan_to_num(d), 0.0, first, second, w, expected)
+
+
+MIN_BIN_RANGES = 200
+"""Fewest usable ranges for a distance bin's own independent σ [-]; fewer: the overall value."""
+
+
+def _independent_bins(data: RunRanges, device: DeviceModel, latency: float, e: np.ndarray, epoch: np.ndarray,
+                      mixture: Mixture) -> tuple[tuple[float, float, int, float], ...]:
+    """σ_ind [m] per distance bin of the device (the last bin takes the ranges beyond it)."""
+    d, factor, overall = _independent_part(e, data.anchor, epoch, mixture, None)
+    distance = data.distances(latency)[0]
+    edges = device.sigma_bin_edges
+    index = np.clip(np.searchsorted(edges, distance, side="right") - 1, 0, len(edges) - 2)
+    out = []
+    for b in range(len(edges) - 1):
+        use = (index == b) & np.isfinite(d)
+        n = int(use.sum())
+        value = float(np.sqrt(np.sum(d[use] ** 2) / np.sum(factor[use]))) if n >= MIN_BIN_RANGES else float(np.sqrt(overall))
+        out.append((float(edges[b]), float(edges[b + 1]), n, value))
+    return tuple(out)
 
 
 def _anchor_spread(mixture: Mixture, anchor: np.ndarray, weights: np.ndarray | None = None) -> float:
@@ -359,6 +426,7 @@ def fit_motion(
     confidence: float = 0.95,
     tails: str = "both",
     bias_mode: str = "per-pair",
+    epoch_window: float = 0.05,
     seed: int = 0,
 ) -> MotionFit:
     """Fit latency, core σ and mean, outlier tails and correlation time to a moving tag's ranges.
@@ -381,6 +449,9 @@ def fit_motion(
     tails : {"both", "positive", "negative", "none"}
     bias_mode : {"per-pair", "per-measurement"}
         How the simulation draws the accuracy term (:func:`static_variance`).
+    epoch_window : float [s]
+        Ranges grouped into epochs as ``validate`` does (``validation._epochs``), for the
+        common part of an epoch's errors.
     seed : int
         Seed of the bootstrap.
 
@@ -401,18 +472,24 @@ def fit_motion(
     interval = update_interval(sub.time, sub.anchor)
     first, second = consecutive_pairs(sub.time, sub.anchor, PAIR_GAP * interval)
     v_static = static_variance(sub, device, bias_mode)
+    epoch = epoch_labels(TimedRanges(sub.time, sub.anchor, sub.range), sub.anchors.shape[0], epoch_window)
 
     def summary(lat: float, e: np.ndarray, mix: Mixture, weights: np.ndarray | None, pair_w: np.ndarray | None) -> dict[str, float]:
-        rho = _rho(e, sub.anchor, mix, first, second, pair_w)
+        d, factor, independent = _independent_part(e, sub.anchor, epoch, mix, weights)
+        rho = _rho(d, factor, independent, first, second, pair_w)
         return {
             "latency": lat, "mean": mix.mean, "anchor_spread": _anchor_spread(mix, sub.anchor, weights),
-            "sigma": mix.sigma, "sigma_in_motion": float(np.sqrt(max(mix.sigma**2 - v_static, 0.0))),
+            "sigma": mix.sigma, "sigma_common": float(np.sqrt(max(mix.sigma**2 - independent, 0.0))),
+            "sigma_independent": float(np.sqrt(independent)),
+            "sigma_in_motion": float(np.sqrt(max(independent - v_static, 0.0))),
             "positive_probability": mix.positive_probability, "positive_scale": mix.positive_scale,
             "negative_probability": mix.negative_probability, "negative_scale": mix.negative_scale,
             "rho": rho, "correlation_time": correlation_time(rho, interval),
         }
 
-    values = summary(latency, residuals(sub, device, latency)[0], mixture, None, None)
+    e_hat = residuals(sub, device, latency)[0]
+    values = summary(latency, e_hat, mixture, None, None)
+    bins = _independent_bins(sub, device, latency, e_hat, epoch, mixture)
     tau = values["correlation_time"]
     duration = float(sub.time[-1] - sub.time[0])
     n = sub.time.size
@@ -431,7 +508,7 @@ def fit_motion(
     return MotionFit(
         **estimates, update_interval=interval, static_sigma=float(np.sqrt(v_static)), n_ranges=int(n),
         duration=duration, block_length=float(block * duration / max(n, 1)), n_replicates=int(n_replicates),
-        confidence=float(confidence), tails=tails, profile=(grid, loglik),
+        confidence=float(confidence), tails=tails, profile=(grid, loglik), independent_bins=bins,
     )
 
 
@@ -442,25 +519,26 @@ MAX_CORRELATION_TIME = 3600.0
 def motion_terms(fit: MotionFit) -> MotionTerms:
     """The fit as the simulator's :class:`~anchorplan.models.MotionTerms`.
 
-    latency clipped at 0 s (the simulator's range); sigma_in_motion as fitted; outliers: both
-    tails together — probability π_+ + π_−, exponential of the mean of the two scales
-    weighted by their probabilities. The simulator's outliers are *long* ranges only, so a
-    tail of short ranges is simulated with its size but the opposite sign (in a far, compact
-    anchor cluster the position error of a range off by ±x has about the same size).
+    latency clipped at 0 s (the simulator's range); sigma_in_motion as fitted (the
+    independent part beyond the static σ); correlation time as fitted (ρ₁ ≥ 1:
+    ``MAX_CORRELATION_TIME``). Outliers: the simulator has one outlier process, exponential
+    excess of one sign, so the device gets the *dominant* tail (:meth:`MotionFit.dominant_tail`,
+    the one holding more ranges) with its probability and scale; the other tail's share stays
+    in the fit report. The simulated excess is always a long range: a dominant tail of short
+    ranges is simulated with its size but the opposite sign (with a far, compact anchor
+    cluster the position error of a range off by ±x has about the same size).
     """
-    p_pos, p_neg = fit.positive_probability.value, fit.negative_probability.value
-    p = p_pos + p_neg
-    scale = 0.0
-    if p > 0:
-        scale = (p_pos * np.nan_to_num(fit.positive_scale.value) + p_neg * np.nan_to_num(fit.negative_scale.value)) / p
+    tail = fit.dominant_tail()
+    p = getattr(fit, f"{tail}_probability").value
+    scale = getattr(fit, f"{tail}_scale").value
     tau = fit.correlation_time.value
     return MotionTerms(
         latency=max(float(fit.latency.value), 0.0),
-        sigma_in_motion=float(fit.sigma_in_motion.value),
-        outlier_probability=float(min(p, 1.0)) if scale > 0 else 0.0,
+        sigma_in_motion=float(np.nan_to_num(fit.sigma_in_motion.value)),
+        outlier_probability=float(min(p, 1.0)) if p > 0 and np.isfinite(scale) else 0.0,
         outlier_distribution="exponential",
-        outlier_scale=float(scale),
-        correlation_time=float(min(tau, MAX_CORRELATION_TIME)) if np.isfinite(tau) or tau == np.inf else 0.0,
+        outlier_scale=float(scale) if p > 0 and np.isfinite(scale) else 0.0,
+        correlation_time=float(min(tau, MAX_CORRELATION_TIME)) if not np.isnan(tau) else 0.0,
     )
 
 
@@ -468,18 +546,40 @@ def motion_device(fit: MotionFit, device: DeviceModel, name: str, source: str = 
     """``device`` with the fitted motion terms, and the bias in motion folded into its offset.
 
     bias_offset ← bias_offset + μ (the residuals' core mean: how much longer, or shorter, than
-    the static line the ranges read in motion); accuracy, σ per bin and bias scale stay the
-    static calibration's. The fit report goes into ``calibration.motion``.
+    the static line the ranges read in motion); accuracy ← √3 × the spread of the anchors'
+    core means (the per-pair accuracy term is one offset per anchor and run, uniform on ± A,
+    standard deviation A/√3 — what the anchors' means scatter by in motion; kept when the
+    fit has fewer than two anchors), with ``accuracy_distribution`` 'uniform'; σ per bin ←
+    the independent scatter in motion of that bin (``MotionFit.independent_bins``, at least
+    the static σ) and ``motion.sigma_in_motion`` ← 0, because the scatter in motion depends on
+    distance (on the DW1000 runs 7.7 cm within 5 m of an anchor, 3.4–3.8 cm beyond 30 m) and
+    MotionTerms has one value. The bias scale stays the static calibration's. The fit report
+    goes into ``calibration.motion``, the static A and σ into ``static_accuracy`` and
+    ``static_sigma`` there.
     """
     data = device.model_dump()
     calibration = dict(device.calibration or {})
     calibration["motion"] = fit.report()
+    spread = fit.anchor_spread.value
+    calibration["motion"]["static_accuracy"] = float(device.accuracy)
+    calibration["motion"]["static_sigma"] = [float(v) for v in device.sigma]
+    terms = motion_terms(fit).model_dump()
+    sigma = device.sigma
+    if fit.independent_bins:
+        # The motion scatter depends on distance (larger near the anchors); MotionTerms has one
+        # σ_m, so it goes into the device's σ per bin instead and sigma_in_motion is 0.
+        sigma = tuple(max(float(v), float(s)) for (_, _, _, v), s in zip(fit.independent_bins, device.sigma))
+        terms["sigma_in_motion"] = 0.0
     data.update(
+        sigma=sigma,
+        accuracy=float(np.sqrt(3.0) * spread) if np.isfinite(spread) else device.accuracy,
+        accuracy_distribution="uniform",
+        accuracy_samples=None,
         name=name,
         description=(f"{device.description} Motion terms fitted by `anchorplan calibrate --dynamic` to "
                      f"{fit.n_ranges} ranges in motion ({fit.duration:.0f} s).").strip(),
         bias_offset=float(device.bias_offset + fit.mean.value),
-        motion=motion_terms(fit).model_dump(),
+        motion=terms,
         source=source or device.source,
         calibration=calibration,
     )

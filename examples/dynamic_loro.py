@@ -1,0 +1,175 @@
+"""Leave-one-run-out validation of the motion terms on the eight DW1000 dynamic runs.
+
+Data: the public ``cucudasluv/UWB-dataset`` (see ``examples/dw1000_outdoor.py``, whose
+converters this script reuses). For every run R of a condition (LOS / NLOS):
+
+1. the motion terms are fitted (``anchorplan.calibration._dynamic.fit_motion``, what
+   ``anchorplan calibrate --dynamic`` runs) to the *other three* runs of the condition, on top
+   of the static calibration of that condition;
+2. R is validated (``anchorplan validate``) with that device: the simulated side now has
+   latency, motion σ, outliers and AR(1) errors along R's own epochs;
+3. predicted and measured mean error, 95th percentile and straight stretches compatible are
+   compared, with the static device alone as the baseline, and for every solver given.
+
+Targets (issue 13): predicted mean within ±15 % of measured in ≥ 6 of 8 runs, p95 within
+±25 %, ≥ 60 of 81 stretches compatible.
+
+Usage::
+
+    python examples/dynamic_loro.py ../shared/data/dw1000-outdoor --out loro-results \\
+        [--solvers levenberg-marquardt,levenberg-marquardt-huber] [--replicates 50]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import dw1000_outdoor as dw  # noqa: E402  (the converters of the data set)
+
+MEAN_TOLERANCE = 0.15
+"""Predicted mean error within this relative tolerance of the measured one [-]."""
+P95_TOLERANCE = 0.25
+"""Predicted 95th percentile within this relative tolerance [-]."""
+
+
+def fit_condition_devices(folders: dict[str, Path], condition_of: dict[str, str], out: Path, replicates: int,
+                          tails: str = "both") -> dict[str, Path]:
+    """Run name → device file with motion terms fitted on the other runs of its condition."""
+    from anchorplan.calibration._dynamic import fit_motion, motion_device, run_ranges_from_experiment
+    from anchorplan.validation import load_experiment
+
+    experiments = {name: load_experiment(str(folder / "experiment.yaml")) for name, folder in folders.items()}
+    ranges = {name: run_ranges_from_experiment(e) for name, e in experiments.items()}
+    devices, fits = {}, {}
+    for name in folders:
+        others = [n for n in folders if n != name and condition_of[n] == condition_of[name]]
+        device = experiments[name].device
+        fit = fit_motion([ranges[n] for n in others], device, n_replicates=replicates, bias_mode="per-pair", tails=tails)
+        target = out / "devices" / (name.replace("/", "-") + ".yaml")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fitted = motion_device(fit, device, f"dw1000-{condition_of[name].lower()}-without-{name.replace('/', '-').lower()}",
+                               "examples/dynamic_loro.py: fit_motion on " + ", ".join(others))
+        target.write_text(yaml.safe_dump(fitted.model_dump(mode="json"), sort_keys=False, allow_unicode=True), encoding="utf-8")
+        devices[name] = target
+        fits[name] = {k: e.as_dict() for k, e in fit.estimates().items()}
+        print(f"{name}: fitted on {', '.join(others)}: latency {1000 * fit.latency.value:.0f} ms, "
+              f"σ_m {100 * fit.sigma_in_motion.value:.1f} cm, outliers {100 * fit.outlier_probability.value:.2f} %, "
+              f"τ {fit.correlation_time.value:.2f} s, μ {100 * fit.mean.value:+.1f} cm", flush=True)
+    (out / "fits.json").write_text(json.dumps(fits, indent=2) + "\n")
+    return devices
+
+
+def validate_with(folder: Path, device_file: Path | None, solver: str, target: Path) -> dict:
+    """Validate the run in ``folder`` with another device / solver; returns the summary numbers."""
+    experiment = yaml.safe_load((folder / "experiment.yaml").read_text())
+    if device_file is not None:
+        experiment["device"] = {"file": str(device_file.resolve())}
+    experiment["solver"] = solver
+    for key in ("trajectory", "measurements"):
+        experiment["dynamic"][key] = str((folder / experiment["dynamic"][key]).resolve())
+    target.mkdir(parents=True, exist_ok=True)
+    path = target / "experiment.yaml"
+    path.write_text(yaml.safe_dump(experiment, sort_keys=False, allow_unicode=True), encoding="utf-8")
+    dw.run_cli(["validate", str(path), "--out", str(target / "results"), "--no-figures", "--no-report"])
+    dynamic = json.loads((target / "results" / "validation.json").read_text())["dynamic"]
+    m, s = dynamic["measured_summary"], dynamic["simulated_summary"]
+    return {
+        "measured_mean": m["mean_error"], "simulated_mean": s["mean_error"],
+        "measured_p95": m["p95_error"], "simulated_p95": s["p95_error"],
+        "measured_median": m["median_error"], "simulated_median": s["median_error"],
+        "paths_compatible": dynamic["compatible_paths"]["compatible"], "paths_compared": dynamic["compatible_paths"]["compared"],
+    }
+
+
+def _within(predicted: float, measured: float, tolerance: float) -> bool:
+    return abs(predicted - measured) <= tolerance * abs(measured)
+
+
+def table(results: dict, solvers: list[str]) -> str:
+    """Markdown tables: per run and variant, predicted against measured; and the counts."""
+    lines = ["| run | solver | device | mean meas. | mean pred. | Δ mean | p95 meas. | p95 pred. | Δ p95 | paths |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    counts = {}
+    for run, variants in results.items():
+        for (solver, device), r in variants.items():
+            dm = r["simulated_mean"] / r["measured_mean"] - 1
+            dp = r["simulated_p95"] / r["measured_p95"] - 1
+            lines.append(f"| {run} | {solver} | {device} | {r['measured_mean']:.2f} | {r['simulated_mean']:.2f} | {100 * dm:+.0f} % "
+                         f"| {r['measured_p95']:.2f} | {r['simulated_p95']:.2f} | {100 * dp:+.0f} % "
+                         f"| {r['paths_compatible']}/{r['paths_compared']} |")
+            c = counts.setdefault((solver, device), [0, 0, 0, 0, 0])
+            c[0] += _within(r["simulated_mean"], r["measured_mean"], MEAN_TOLERANCE)
+            c[1] += _within(r["simulated_p95"], r["measured_p95"], P95_TOLERANCE)
+            c[2] += r["paths_compatible"]
+            c[3] += r["paths_compared"]
+            c[4] += 1
+    lines += ["", "| solver | device | mean within ±15 % | p95 within ±25 % | paths compatible |", "|---|---|---|---|---|"]
+    for (solver, device), c in counts.items():
+        lines.append(f"| {solver} | {device} | {c[0]} of {c[4]} | {c[1]} of {c[4]} | {c[2]} of {c[3]} |")
+    if len(solvers) > 1:
+        base = solvers[0]
+        lines += ["", f"| run | measured mean, {base} | " + " | ".join(f"measured mean, {s}" for s in solvers[1:]) + " |",
+                  "|---|---|" + "---|" * (len(solvers) - 1)]
+        for run, variants in results.items():
+            ref = variants[(base, "motion")]["measured_mean"]
+            cells = [f"{variants[(s, 'motion')]['measured_mean']:.2f} ({100 * (variants[(s, 'motion')]['measured_mean'] / ref - 1):+.0f} %)"
+                     for s in solvers[1:]]
+            lines.append(f"| {run} | {ref:.2f} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("dataset", type=Path, help="Folder of the dw1000-outdoor data set.")
+    parser.add_argument("--out", type=Path, default=Path("loro-results"), help="Results folder.")
+    parser.add_argument("--solvers", default="levenberg-marquardt", help="Comma-separated solvers; the first is the baseline.")
+    parser.add_argument("--replicates", type=int, default=50, help="Bootstrap replicates of each fit (intervals in fits.json).")
+    parser.add_argument("--subsets", type=int, default=10, help="Subsets of the static calibration's sample-size study.")
+    parser.add_argument("--tails", default="both", help="Outlier tails of the fit: both, positive, negative, none.")
+    parser.add_argument("--no-static", action="store_true", help="Skip the static-device baseline validations.")
+    args = parser.parse_args(argv)
+    if not (args.dataset / "Dynamic_measurements").is_dir():
+        print(f"error: {args.dataset} does not look like the dw1000-outdoor data set", file=sys.stderr)
+        return 2
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    solvers = [s.strip() for s in args.solvers.split(",") if s.strip()]
+
+    dw.convert_static(args.dataset, out / "static_ranges.csv")
+    static = out / "dw1000-outdoor.yaml"
+    dw.run_cli(["calibrate", str(out / "static_ranges.csv"), "--out", str(static), "--name", "dw1000-outdoor",
+                "--subsets", str(args.subsets), "--no-figures"])
+    conditions = yaml.safe_load(static.read_text())["conditions"]
+    folders, condition_of = {}, {}
+    for run in sorted((args.dataset / "Dynamic_measurements").glob("*/Trajectory_*/Case_*")):
+        name = "/".join(run.parts[-3:])
+        condition_of[name] = run.parts[-3]
+        folders[name] = out / "runs" / name.replace("/", "-")
+        dw.write_experiment(run, folders[name], static, run.parts[-3], conditions[run.parts[-3]])
+    devices = fit_condition_devices(folders, condition_of, out, args.replicates, args.tails)
+
+    results: dict = {}
+    for name, folder in folders.items():
+        variants = results.setdefault(name, {})
+        if not args.no_static:
+            variants[(solvers[0], "static")] = validate_with(folder, None, solvers[0], out / "validate" / name.replace("/", "-") / "static")
+        for solver in solvers:
+            variants[(solver, "motion")] = validate_with(folder, devices[name], solver,
+                                                         out / "validate" / name.replace("/", "-") / f"motion-{solver}")
+    text = table(results, solvers)
+    (out / "loro.md").write_text(text + "\n")
+    (out / "loro.json").write_text(json.dumps(
+        {run: {f"{s}|{d}": r for (s, d), r in v.items()} for run, v in results.items()}, indent=2) + "\n")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

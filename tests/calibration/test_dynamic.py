@@ -1,0 +1,131 @@
+"""Motion terms fitted to runs drawn by the simulator's own motion kernel, and ``calibrate --dynamic``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from anchorplan.calibration._dynamic import combine_runs, fit_motion, motion_device, motion_terms, residuals
+from anchorplan.calibration._dynamic_synthetic import ANCHORS, synthetic_run
+from anchorplan.frontends.cli import app
+from anchorplan.models._device import DeviceModel, MotionTerms, load_device_file
+
+TRUTH = dict(latency=0.15, sigma_in_motion=0.05, outlier_probability=0.01, outlier_scale=1.0, correlation_time=1.0)
+
+
+def _device(**motion) -> DeviceModel:
+    return DeviceModel(name="synthetic", accuracy=0.05, sigma_bin_edges=(0.0, 50.0), sigma=(0.03,), bias_offset=0.05,
+                       bias_scale=0.005, motion=MotionTerms(**(motion or TRUTH)))
+
+
+def test_residuals_at_the_true_latency_have_no_radial_speed_term():
+    # Without random terms the residual at the true latency is exactly zero; at latency 0 it is
+    # −(1 + bias_scale) × (d(t) − d(t − L)) ≈ −(1 + bias_scale) · L · radial speed.
+    device = DeviceModel(name="exact", accuracy=0.0, sigma_bin_edges=(0.0, 50.0), sigma=(0.0,), bias_offset=0.05,
+                         bias_scale=0.005, motion=MotionTerms(latency=0.2))
+    run = synthetic_run(device, duration=20.0)
+    assert np.max(np.abs(residuals(run, device, 0.2)[0])) < 1e-4  # truth sampled every 10 ms
+    d_now, d_then = run.distances(np.array([0.0, 0.2]))
+    assert residuals(run, device, 0.0)[0] == pytest.approx(-(1.005) * (d_now - d_then), abs=1e-4)
+
+
+def test_fit_recovers_the_kernel_terms_within_their_intervals():
+    """The fast CI version of benchmarks/dynamic_fit_recovery.py (which counts the coverage of
+    the 95 % intervals over 40 trials): 3 seeded runs of 120 s; every estimate lies within 3
+    bootstrap standard deviations (half-width / 1.96) of the truth, and the intervals are
+    neither degenerate nor wider than the value."""
+    for seed in range(3):
+        fit = fit_motion(synthetic_run(_device(), duration=120.0, seed=seed), _device(), n_replicates=40, tails="positive",
+                         seed=seed)
+        estimates = {"latency": fit.latency, "sigma_in_motion": fit.sigma_in_motion,
+                     "outlier_probability": fit.outlier_probability, "outlier_scale": fit.positive_scale,
+                     "correlation_time": fit.correlation_time}
+        for name, estimate in estimates.items():
+            sd = (estimate.high - estimate.low) / (2 * 1.96)
+            assert 0 < estimate.high - estimate.low < TRUTH[name], (seed, name, estimate)
+            assert abs(estimate.value - TRUTH[name]) <= 3 * sd, (seed, name, estimate)
+            assert estimate.low <= estimate.value <= estimate.high
+        assert fit.mean.value == pytest.approx(0.0, abs=0.03)  # the static bias line is the kernel's
+        assert fit.update_interval == pytest.approx(0.1)
+
+
+def test_latency_off_means_a_latency_near_zero():
+    device = _device(sigma_in_motion=0.05)
+    fit = fit_motion(synthetic_run(device, duration=60.0, seed=1), device, n_replicates=0, tails="none")
+    assert abs(fit.latency.value) < 0.01
+    assert fit.outlier_probability.value == 0.0
+    assert fit.correlation_time.value < 0.05  # independent epochs: ρ₁ ≈ 0
+    assert np.isnan(fit.latency.low)  # no replicates, no interval
+
+
+def test_combined_runs_keep_their_own_anchors_and_clock():
+    a, b = (synthetic_run(_device(), duration=10.0, seed=s) for s in (0, 1))
+    both = combine_runs([a, b], (-0.2, 0.5))
+    assert both.anchors.shape == (8, 3) and set(np.unique(both.anchor)) == set(range(8))
+    assert np.all(np.diff(both.time) >= 0)
+    second = both.anchor >= 4
+    # The second run's ranges, shifted in time, still see their own truth at their own anchors.
+    np.testing.assert_allclose(both.select(second).distances(0.0)[0],
+                               b.select((b.time - 0.5 >= b.truth_time[0]) & (b.time + 0.2 <= b.truth_time[-1])).distances(0.0)[0])
+
+
+def test_device_file_terms():
+    fit = fit_motion(synthetic_run(_device(), duration=60.0, seed=2), _device(), n_replicates=0)
+    terms = motion_terms(fit)
+    p_pos, p_neg = fit.positive_probability.value, fit.negative_probability.value
+    assert terms.outlier_probability == pytest.approx(p_pos + p_neg)
+    s_neg = fit.negative_scale.value if p_neg > 0 else 0.0
+    assert terms.outlier_scale == pytest.approx((p_pos * fit.positive_scale.value + p_neg * s_neg) / (p_pos + p_neg))
+    assert terms.latency == pytest.approx(max(fit.latency.value, 0.0))
+    static = _device()
+    fitted = motion_device(fit, static, "fitted")
+    assert fitted.bias_offset == pytest.approx(static.bias_offset + fit.mean.value)
+    assert fitted.sigma == static.sigma and fitted.accuracy == static.accuracy
+    assert fitted.calibration["motion"]["latency"]["value"] == pytest.approx(fit.latency.value)
+
+
+def _write_experiment(folder, device: DeviceModel, seed: int = 0):
+    run = synthetic_run(device, duration=40.0, seed=seed)
+    pd.DataFrame({"time": run.truth_time, "x": run.truth[:, 0], "y": run.truth[:, 1], "z": run.truth[:, 2]}).to_csv(
+        folder / "truth.csv", index=False)
+    pd.DataFrame({"time": run.time, "anchor": [f"A{k}" for k in run.anchor], "range": run.range}).to_csv(
+        folder / "ranges.csv", index=False)
+    static = device.model_dump(mode="json")
+    static.pop("motion", None)
+    (folder / "static.yaml").write_text(yaml.safe_dump(static))
+    experiment = {
+        "name": "synthetic-run", "anchors": {f"A{k}": a.tolist() for k, a in enumerate(ANCHORS)},
+        "device": {"file": "static.yaml"}, "dynamic": {"trajectory": "truth.csv", "measurements": "ranges.csv"},
+    }
+    (folder / "experiment.yaml").write_text(yaml.safe_dump(experiment))
+    return folder / "experiment.yaml"
+
+
+def test_cli_writes_a_device_file_usable_everywhere(tmp_path):
+    experiment = _write_experiment(tmp_path, _device())
+    out = tmp_path / "fitted.yaml"
+    result = CliRunner().invoke(app, ["calibrate", "--dynamic", str(experiment), "--out", str(out), "--replicates", "10"])
+    assert result.exit_code == 0, result.output
+    device = load_device_file(out)
+    assert device.motion is not None and device.motion.latency == pytest.approx(0.15, abs=0.05)
+    assert (tmp_path / "fitted-run-length.csv").is_file()
+    assert "latency" in result.output and "how much of a run is enough" in result.output
+
+
+@pytest.mark.parametrize("option, value", [("--tails", "sideways"), ("--replicates", "-1"), ("--min-speed", "0"),
+                                           ("--confidence", "1.5")])
+def test_cli_refuses_bad_options_and_writes_nothing(tmp_path, option, value):
+    experiment = _write_experiment(tmp_path, _device())
+    out = tmp_path / "fitted.yaml"
+    result = CliRunner().invoke(app, ["calibrate", "--dynamic", str(experiment), "--out", str(out), option, value])
+    assert result.exit_code == 2
+    assert option in result.output
+    assert not out.exists()
+
+
+def test_static_mode_takes_one_file(tmp_path):
+    result = CliRunner().invoke(app, ["calibrate", "a.csv", "b.csv", "--out", str(tmp_path / "d.yaml")])
+    assert result.exit_code == 2 and "exactly one" in result.output
