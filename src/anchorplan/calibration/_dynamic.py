@@ -335,47 +335,66 @@ def _warm_mixture(e: np.ndarray, group: np.ndarray, weights: np.ndarray, start: 
                        tolerance=_BOOT_TOLERANCE)
 
 
-def _independent_part(
-    e: np.ndarray, anchor: np.ndarray, epoch: np.ndarray, mixture: Mixture, weights: np.ndarray | None
-) -> tuple[np.ndarray, np.ndarray, float]:
-    """Residuals less their epoch's common part, and the variance of the independent part.
+@dataclass(frozen=True)
+class _Split:
+    """Core residuals split into a part common to an epoch's anchors and an independent part."""
 
-    With c_i = e_i − μ_(anchor i) and the core ranges (posterior > ½) of an epoch, d_i = c_i −
-    mean of the epoch's c. A part shared by every anchor of the epoch — an error of the
-    truth (RTK, lever arm, tag height), which with a compact anchor cluster and a far tag
-    projects nearly equally onto all ranges — cancels; for independent errors of variance
-    σ_ind², Var d = σ_ind² (1 − 1/n_e). Returns d (NaN outside usable epochs: n_e ≥ 2),
-    1 − 1/n_e per range, and σ_ind² = Σ w d² / Σ w (1 − 1/n_e).
+    c: np.ndarray  # residual about its anchor's core mean [m]
+    r: np.ndarray  # posterior core probability [-]
+    epoch_sum: np.ndarray  # Σ r c per epoch [m]
+    epoch_weight: np.ndarray  # Σ r per epoch [-]
+    common: float  # σ_cm² [m²]
+    independent: float  # σ_ind² [m²]
+
+
+def _split(e: np.ndarray, anchor: np.ndarray, epoch: np.ndarray, mixture: Mixture, weights: np.ndarray | None) -> _Split:
+    """σ_cm² and σ_ind² of the core, from cross-products within epochs.
+
+    With c_i = e_i − μ_(anchor i) and r_i the posterior core probability, the covariance of
+    two different anchors' c in one epoch is the common part's variance,
+
+        σ_cm² = Σ_i r_i c_i (S_e − r_i c_i) / Σ_i r_i (R_e − r_i),   S_e = Σ_(epoch) r c, R_e = Σ r,
+
+    and σ_ind² = σ² − σ_cm² (σ the mixture's core σ). A part shared by every anchor of the
+    epoch — an error of the truth (RTK, lever arm, tag height), which with a compact anchor
+    cluster and a far tag projects nearly equally onto all ranges — moves the position little,
+    unlike independent range errors, which the geometry amplifies. Cross-products are not
+    inflated by an outlier hiding in the core (its excess is independent of the other anchors).
     """
     w = np.ones(e.size) if weights is None else weights
-    core = core_responsibility(e, mixture, anchor) > 0.5
+    r = core_responsibility(e, mixture, anchor)
     c = e - np.asarray(mixture.group_means)[anchor]
-    count = np.bincount(epoch, core.astype(float))
-    total = np.bincount(epoch, np.where(core, c, 0.0))
-    n_e = count[epoch]
-    usable = core & (n_e >= 2)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        d = np.where(usable, c - total[epoch] / n_e, np.nan)
-        factor = np.where(usable, 1.0 - 1.0 / n_e, np.nan)
-    weight = np.where(usable, w, 0.0)
-    denominator = float(np.sum(weight * np.nan_to_num(factor)))
-    variance = float(np.sum(weight * np.nan_to_num(d) ** 2) / denominator) if denominator > 0 else float("nan")
-    return d, factor, variance
+    n_epochs = int(epoch.max()) + 1 if epoch.size else 0
+    epoch_sum = np.bincount(epoch, r * c, n_epochs)
+    epoch_weight = np.bincount(epoch, r, n_epochs)
+    # Each range i against the other core ranges of its epoch, weighted by i's bootstrap weight.
+    cross = float(np.sum(w * r * c * (epoch_sum[epoch] - r * c)))
+    pairs = float(np.sum(w * r * (epoch_weight[epoch] - r)))
+    common = max(cross / pairs, 0.0) if pairs > 0 else 0.0
+    common = min(common, mixture.sigma**2)
+    return _Split(c, r, epoch_sum, epoch_weight, common, mixture.sigma**2 - common)
 
 
-def _rho(d: np.ndarray, factor: np.ndarray, variance: float, first: np.ndarray, second: np.ndarray,
-         weights: np.ndarray | None = None) -> float:
-    """ρ₁ of the independent parts d over consecutive pairs of an anchor, both usable.
+def _rho(split: _Split, epoch: np.ndarray, first: np.ndarray, second: np.ndarray, weights: np.ndarray | None = None) -> float:
+    """ρ₁ of the independent part over consecutive pairs (i, j) of an anchor.
 
-    The denominator is the model variance σ_ind² (1 − 1/n_e), not the sample variance: an
-    outlier hiding in the core adds variance but no covariance (see ``lag1_correlation``).
+        ρ₁ = (A₁ − B₁) / σ_ind²,   A₁ = ⟨c_i c_j⟩,   B₁ = ⟨c_i c_k⟩ over the other anchors k of j's epoch
+
+    A₁ holds both parts' lag-1 covariance, B₁ the common part's alone. Pairs weighted
+    r_i r_j (× the pair's bootstrap weight). The denominator is the model variance, not the
+    sample variance of the pairs (see ``lag1_correlation``).
     """
-    both = np.isfinite(d[first]) & np.isfinite(d[second])
-    w = both.astype(float) if weights is None else weights * both
-    if not np.any(w > 0):
+    c, r = split.c, split.r
+    w = r[first] * r[second] * (1.0 if weights is None else weights)
+    if not np.any(w > 0) or split.independent <= 0:
         return float("nan")
-    expected = variance * float(np.sum(w * np.nan_to_num(0.5 * (factor[first] + factor[second]))) / np.sum(w))
-    return lag1_correlation(np.nan_to_num(d), 0.0, first, second, w, expected)
+    a1 = lag1_correlation(c, 0.0, first, second, w, 1.0)
+    others = split.epoch_sum[epoch[second]] - r[second] * c[second]
+    other_weight = split.epoch_weight[epoch[second]] - r[second]
+    pair_w = r[first] * (1.0 if weights is None else weights)
+    denominator = float(np.sum(pair_w * other_weight))
+    b1 = float(np.sum(pair_w * c[first] * others) / denominator) if denominator > 0 else 0.0
+    return (a1 - b1) / split.independent
 
 
 MIN_BIN_RANGES = 200
@@ -385,15 +404,18 @@ MIN_BIN_RANGES = 200
 def _independent_bins(data: RunRanges, device: DeviceModel, latency: float, e: np.ndarray, epoch: np.ndarray,
                       mixture: Mixture) -> tuple[tuple[float, float, int, float], ...]:
     """σ_ind [m] per distance bin of the device (the last bin takes the ranges beyond it)."""
-    d, factor, overall = _independent_part(e, data.anchor, epoch, mixture, None)
+    split = _split(e, data.anchor, epoch, mixture, None)
     distance = data.distances(latency)[0]
     edges = device.sigma_bin_edges
     index = np.clip(np.searchsorted(edges, distance, side="right") - 1, 0, len(edges) - 2)
     out = []
     for b in range(len(edges) - 1):
-        use = (index == b) & np.isfinite(d)
+        use = index == b
+        weight = float(np.sum(split.r[use]))
         n = int(use.sum())
-        value = float(np.sqrt(np.sum(d[use] ** 2) / np.sum(factor[use]))) if n >= MIN_BIN_RANGES else float(np.sqrt(overall))
+        # σ² of the bin's core (soft weights, as the EM's σ) less the common part.
+        value = (float(np.sqrt(max(np.sum(split.r[use] * split.c[use] ** 2) / weight - split.common, 0.0)))
+                 if n >= MIN_BIN_RANGES and weight > 0 else float(np.sqrt(split.independent)))
         out.append((float(edges[b]), float(edges[b + 1]), n, value))
     return tuple(out)
 
@@ -475,11 +497,12 @@ def fit_motion(
     epoch = epoch_labels(TimedRanges(sub.time, sub.anchor, sub.range), sub.anchors.shape[0], epoch_window)
 
     def summary(lat: float, e: np.ndarray, mix: Mixture, weights: np.ndarray | None, pair_w: np.ndarray | None) -> dict[str, float]:
-        d, factor, independent = _independent_part(e, sub.anchor, epoch, mix, weights)
-        rho = _rho(d, factor, independent, first, second, pair_w)
+        split = _split(e, sub.anchor, epoch, mix, weights)
+        independent = split.independent
+        rho = _rho(split, epoch, first, second, pair_w)
         return {
             "latency": lat, "mean": mix.mean, "anchor_spread": _anchor_spread(mix, sub.anchor, weights),
-            "sigma": mix.sigma, "sigma_common": float(np.sqrt(max(mix.sigma**2 - independent, 0.0))),
+            "sigma": mix.sigma, "sigma_common": float(np.sqrt(split.common)),
             "sigma_independent": float(np.sqrt(independent)),
             "sigma_in_motion": float(np.sqrt(max(independent - v_static, 0.0))),
             "positive_probability": mix.positive_probability, "positive_scale": mix.positive_scale,
