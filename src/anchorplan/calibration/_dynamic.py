@@ -214,8 +214,14 @@ class MotionFit:
         return Estimate(p.value + n.value, p.low + n.low, p.high + n.high)
 
     def dominant_tail(self) -> str:
-        """``"positive"`` or ``"negative"``: the tail holding more of the ranges."""
-        return "negative" if self.negative_probability.value > self.positive_probability.value else "positive"
+        """``"positive"`` or ``"negative"``: the tail adding more variance, π · 2s² (an
+        exponential's second moment is 2s²) — the outlier process that moves positions most,
+        not a wide shoulder of the core with many ranges but a small scale."""
+        def moment(p: Estimate, s: Estimate) -> float:
+            return p.value * 2 * s.value**2 if p.value > 0 and np.isfinite(s.value) else 0.0
+
+        positive = moment(self.positive_probability, self.positive_scale)
+        return "negative" if moment(self.negative_probability, self.negative_scale) > positive else "positive"
 
     def estimates(self) -> dict[str, Estimate]:
         """Name → estimate, in report order."""
@@ -546,7 +552,7 @@ def motion_terms(fit: MotionFit) -> MotionTerms:
     independent part beyond the static σ); correlation time as fitted (ρ₁ ≥ 1:
     ``MAX_CORRELATION_TIME``). Outliers: the simulator has one outlier process, exponential
     excess of one sign, so the device gets the *dominant* tail (:meth:`MotionFit.dominant_tail`,
-    the one holding more ranges) with its probability and scale; the other tail's share stays
+    the one adding more variance) with its probability and scale; the other tail's share stays
     in the fit report. The simulated excess is always a long range: a dominant tail of short
     ranges is simulated with its size but the opposite sign (with a far, compact anchor
     cluster the position error of a range off by ±x has about the same size).
