@@ -42,7 +42,9 @@ P95_TOLERANCE = 0.25
 def fit_condition_devices(folders: dict[str, Path], condition_of: dict[str, str], out: Path, replicates: int,
                           tails: str = "both") -> dict[str, Path]:
     """Run name → device file with motion terms fitted on the other runs of its condition."""
-    from anchorplan.calibration._dynamic import fit_motion, motion_device, run_ranges_from_experiment
+    from anchorplan.calibration._dynamic import fit_motion
+    from anchorplan.calibration._dynamic_device import motion_device
+    from anchorplan.calibration._dynamic_runs import run_ranges_from_experiment
     from anchorplan.validation import load_experiment
 
     experiments = {name: load_experiment(str(folder / "experiment.yaml")) for name, folder in folders.items()}

@@ -8,7 +8,9 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from anchorplan.calibration._dynamic import combine_runs, fit_motion, motion_device, motion_terms, residuals
+from anchorplan.calibration._dynamic import fit_motion
+from anchorplan.calibration._dynamic_device import motion_device, motion_terms
+from anchorplan.calibration._dynamic_runs import combine_runs, residuals
 from anchorplan.calibration._dynamic_synthetic import ANCHORS, synthetic_run
 from anchorplan.frontends.cli import app
 from anchorplan.models._device import DeviceModel, MotionTerms, load_device_file

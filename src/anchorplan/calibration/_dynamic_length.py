@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from anchorplan.calibration._dynamic import DEFAULT_LATENCY_GRID, DEFAULT_MIN_SPEED, MotionFit, RunRanges, combine_runs, fit_motion
+from anchorplan.calibration._dynamic import DEFAULT_LATENCY_GRID, DEFAULT_MIN_SPEED, MotionFit, fit_motion
+from anchorplan.calibration._dynamic_runs import RunRanges, combine_runs
 from anchorplan.models._device import DeviceModel
 
 DEFAULT_DURATIONS = (15.0, 30.0, 60.0, 120.0)

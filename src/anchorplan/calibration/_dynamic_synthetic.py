@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from anchorplan.calibration._dynamic import RunRanges
+from anchorplan.calibration._dynamic_runs import RunRanges
 from anchorplan.models._device import DeviceModel
 from anchorplan.ranging import motion_ranges, tag_keys
 

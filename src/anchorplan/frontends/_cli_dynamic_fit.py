@@ -85,7 +85,9 @@ def calibrate_dynamic(
     figures: bool,
 ) -> None:
     """The ``--dynamic`` branch of ``anchorplan calibrate`` (see the module docstring)."""
-    from anchorplan.calibration._dynamic import fit_motion, motion_device, run_ranges_from_experiment
+    from anchorplan.calibration._dynamic import fit_motion
+    from anchorplan.calibration._dynamic_device import motion_device
+    from anchorplan.calibration._dynamic_runs import run_ranges_from_experiment
     from anchorplan.calibration._dynamic_length import run_length_study
     from anchorplan.frontends._guard import referenced_files, refuse_overwriting_inputs
     from anchorplan.frontends.results import repair_folder, staging_folder

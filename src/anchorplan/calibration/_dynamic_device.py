@@ -1,0 +1,82 @@
+"""A fitted :class:`~anchorplan.calibration._dynamic.MotionFit` as a device file's terms."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from anchorplan.calibration._dynamic import MotionFit
+from anchorplan.models._device import DeviceModel, MotionTerms
+
+
+MAX_CORRELATION_TIME = 3600.0
+"""A correlation time [s] written to a device file when ρ₁ ≥ 1 (errors that do not decorrelate within the run)."""
+
+
+def motion_terms(fit: MotionFit) -> MotionTerms:
+    """The fit as the simulator's :class:`~anchorplan.models.MotionTerms`.
+
+    latency clipped at 0 s (the simulator's range); sigma_in_motion as fitted (the
+    independent part beyond the static σ); correlation time as fitted (ρ₁ ≥ 1:
+    ``MAX_CORRELATION_TIME``). Outliers: the simulator has one outlier process, exponential
+    excess of one sign, so the device gets the *dominant* tail (:meth:`MotionFit.dominant_tail`,
+    the one adding more variance) with its probability and scale; the other tail's share stays
+    in the fit report. The simulated excess is always a long range: a dominant tail of short
+    ranges is simulated with its size but the opposite sign (with a far, compact anchor
+    cluster the position error of a range off by ±x has about the same size).
+    """
+    tail = fit.dominant_tail()
+    p = getattr(fit, f"{tail}_probability").value
+    scale = getattr(fit, f"{tail}_scale").value
+    tau = fit.correlation_time.value
+    return MotionTerms(
+        latency=max(float(fit.latency.value), 0.0),
+        sigma_in_motion=float(np.nan_to_num(fit.sigma_in_motion.value)),
+        outlier_probability=float(min(p, 1.0)) if p > 0 and np.isfinite(scale) else 0.0,
+        outlier_distribution="exponential",
+        outlier_scale=float(scale) if p > 0 and np.isfinite(scale) else 0.0,
+        correlation_time=float(min(tau, MAX_CORRELATION_TIME)) if not np.isnan(tau) else 0.0,
+    )
+
+
+def motion_device(fit: MotionFit, device: DeviceModel, name: str, source: str = "") -> DeviceModel:
+    """``device`` with the fitted motion terms, and the bias in motion folded into its offset.
+
+    bias_offset ← bias_offset + μ (the residuals' core mean: how much longer, or shorter, than
+    the static line the ranges read in motion); accuracy ← √3 × the spread of the anchors'
+    core means (the per-pair accuracy term is one offset per anchor and run, uniform on ± A,
+    standard deviation A/√3 — what the anchors' means scatter by in motion; kept when the
+    fit has fewer than two anchors), with ``accuracy_distribution`` 'uniform'; σ per bin ←
+    the independent scatter in motion of that bin (``MotionFit.independent_bins``, at least
+    the static σ) and ``motion.sigma_in_motion`` ← 0, because the scatter in motion depends on
+    distance (on the DW1000 runs 7.7 cm within 5 m of an anchor, 3.4–3.8 cm beyond 30 m) and
+    MotionTerms has one value. The bias scale stays the static calibration's. The fit report
+    goes into ``calibration.motion``, the static A and σ into ``static_accuracy`` and
+    ``static_sigma`` there.
+    """
+    data = device.model_dump()
+    calibration = dict(device.calibration or {})
+    calibration["motion"] = fit.report()
+    spread = fit.anchor_spread.value
+    calibration["motion"]["static_accuracy"] = float(device.accuracy)
+    calibration["motion"]["static_sigma"] = [float(v) for v in device.sigma]
+    terms = motion_terms(fit).model_dump()
+    sigma = device.sigma
+    if fit.independent_bins:
+        # The motion scatter depends on distance (larger near the anchors); MotionTerms has one
+        # σ_m, so it goes into the device's σ per bin instead and sigma_in_motion is 0.
+        sigma = tuple(max(float(v), float(s)) for (_, _, _, v), s in zip(fit.independent_bins, device.sigma))
+        terms["sigma_in_motion"] = 0.0
+    data.update(
+        sigma=sigma,
+        accuracy=float(np.sqrt(3.0) * spread) if np.isfinite(spread) else device.accuracy,
+        accuracy_distribution="uniform",
+        accuracy_samples=None,
+        name=name,
+        description=(f"{device.description} Motion terms fitted by `anchorplan calibrate --dynamic` to "
+                     f"{fit.n_ranges} ranges in motion ({fit.duration:.0f} s).").strip(),
+        bias_offset=float(device.bias_offset + fit.mean.value),
+        motion=terms,
+        source=source or device.source,
+        calibration=calibration,
+    )
+    return DeviceModel.model_validate(data)
