@@ -31,7 +31,8 @@ correlated, so resampling single ranges would be far too narrow). Blocks last
 ``max(block_factor × τ̂, min_block)`` seconds; each replicate repeats the whole fit — latency
 by Gauss–Newton steps from L̂ with the mixture refitted (EM warm-started from the full-data
 fit), ρ₁ on the pairs inside the replicate's blocks — and the interval is the
-percentile interval of the replicates.
+percentile interval of the replicates, widened for the small number of blocks in a run
+(``_interval``).
 """
 
 from __future__ import annotations
@@ -227,13 +228,36 @@ def _warm_mixture(e: np.ndarray, group: np.ndarray, weights: np.ndarray, start: 
                        tolerance=_BOOT_TOLERANCE)
 
 
-def _interval(values: np.ndarray, confidence: float) -> tuple[float, float]:
-    """Percentile interval of replicates; an infinite τ (ρ₁ ≥ 1) is a valid, largest value."""
+SIGNED = frozenset({"latency", "mean"})
+"""Terms that may be negative; the others' intervals stop at 0."""
+
+
+def _interval(value: float, values: np.ndarray, confidence: float, n_blocks: int, signed: bool) -> tuple[float, float]:
+    """Percentile interval of the replicates, widened for the few blocks a run holds.
+
+    The spread of block-bootstrap replicates estimates the estimator's spread from only
+    k = n / block independent-ish blocks, like a standard deviation from k values with
+    k − 1 degrees of freedom; each side of the percentile interval is therefore stretched
+    about the estimate by f = t_(k−1) √(k/(k−1)) / z (t, z the two-sided quantiles at
+    ``confidence``; f → 1 for long runs; 1.17 for k = 12). Without that the 95 % intervals
+    covered the truth of synthetic runs (120 s, τ = 1 s, k = 12) in 80–90 % of trials
+    (``benchmarks/dynamic_fit_recovery.py``). An infinite τ (ρ₁ ≥ 1) is a valid, largest value.
+    """
+    from scipy import stats
+
     known = values[~np.isnan(values)]
-    if known.size == 0:
+    if known.size == 0 or np.isnan(value):
         return float("nan"), float("nan")
     tail = 0.5 * (1.0 - confidence)
     low, high = np.quantile(known, [tail, 1.0 - tail], method="inverted_cdf")
+    if not np.isfinite(value):
+        return float(low), float("inf")
+    k = max(int(n_blocks), 2)
+    factor = float(stats.t.ppf(1.0 - tail, k - 1) * np.sqrt(k / (k - 1)) / stats.norm.ppf(1.0 - tail))
+    low = value - factor * max(value - low, 0.0)
+    high = value + factor * max(high - value, 0.0) if np.isfinite(high) else high
+    if not signed:
+        low = max(low, 0.0)
     return float(low), float(high)
 
 
@@ -327,7 +351,8 @@ def fit_motion(
             lat, e, mix = _replicate_latency(sub, device, latency, w, start, tails, (first_l, last_l))
             for k, v in summary(lat, e, mix, w, pair_weights(starts[r], first, second, block)).items():
                 replicates[k][r] = v
-    estimates = {k: Estimate(v, *_interval(replicates[k], confidence)) for k, v in values.items()}
+    n_blocks = -(-n // block)
+    estimates = {k: Estimate(v, *_interval(v, replicates[k], confidence, n_blocks, k in SIGNED)) for k, v in values.items()}
     return MotionFit(
         **estimates, update_interval=interval, static_sigma=float(np.sqrt(v_static)), n_ranges=int(n),
         duration=duration, block_length=float(block * duration / max(n, 1)), n_replicates=int(n_replicates),

@@ -47,7 +47,9 @@ def _print_fit(fit, device_name: str, study) -> None:
     rows = (
         ("latency [ms]", fit.latency, 1000, 1), ("bias in motion μ [cm]", fit.mean, 100, 2),
         ("spread of anchor means [cm]", fit.anchor_spread, 100, 2), ("core σ [cm]", fit.sigma, 100, 2),
-        ("σ in motion [cm]", fit.sigma_in_motion, 100, 2),
+        ("  common to an epoch's anchors [cm]", fit.sigma_common, 100, 2),
+        ("  independent [cm]", fit.sigma_independent, 100, 2),
+        ("σ in motion (beyond static) [cm]", fit.sigma_in_motion, 100, 2),
         ("long-range tail π+ [%]", fit.positive_probability, 100, 3), ("long-range tail s+ [m]", fit.positive_scale, 1, 3),
         ("short-range tail π− [%]", fit.negative_probability, 100, 3), ("short-range tail s− [m]", fit.negative_scale, 1, 3),
         ("lag-1 ρ₁ [-]", fit.rho, 1, 3), ("correlation time τ [s]", fit.correlation_time, 1, 3),
