@@ -16,7 +16,8 @@ Fit (:mod:`anchorplan.calibration._dynamic_fit` for the pieces):
   golden-section search between the grid neighbours of the best grid point;
 * mixture at L̂ (EM): a Gaussian core with one mean μ_k per anchor (μ, their average, is the
   bias in motion beyond the static line; their spread is the per-pair accuracy term) and one
-  σ, plus exponential tails of long and short ranges (weight, scale);
+  σ, plus exponential tails of long and short ranges; each tail's weight and scale are then
+  re-estimated beyond 10 σ (:func:`_far_tails`), where only outliers lie;
 * the core σ split (:func:`~._dynamic_split.split_core`) into a part common to the anchors of an epoch (ranges
   grouped into epochs as ``validate`` does) — with a compact anchor cluster and a far tag an
   error of the truth projects nearly equally onto every range and moves the position little
@@ -124,11 +125,12 @@ class MotionFit:
         return Estimate(p.value + n.value, p.low + n.low, p.high + n.high)
 
     def dominant_tail(self) -> str:
-        """``"positive"`` or ``"negative"``: the tail adding more variance, π · 2s² (an
-        exponential's second moment is 2s²) — the outlier process that moves positions most,
-        not a wide shoulder of the core with many ranges but a small scale."""
+        """``"positive"`` or ``"negative"``: the tail with the larger mean excess per range, π · s
+        — the outlier process that moves positions most often; not a handful of huge records
+        (π·2s², the variance, would pick 0.02 % of ranges 45 m long over 0.6 % 6 m short on
+        the DW1000 LOS runs)."""
         def moment(p: Estimate, s: Estimate) -> float:
-            return p.value * 2 * s.value**2 if p.value > 0 and np.isfinite(s.value) else 0.0
+            return p.value * s.value if p.value > 0 and np.isfinite(s.value) else 0.0
 
         positive = moment(self.positive_probability, self.positive_scale)
         return "negative" if moment(self.negative_probability, self.negative_scale) > positive else "positive"
@@ -232,6 +234,35 @@ SIGNED = frozenset({"latency", "mean"})
 """Terms that may be negative; the others' intervals stop at 0."""
 
 
+FAR_TAIL = 10.0
+"""Outliers are counted beyond this many core σ from their anchor's core mean [-]."""
+
+
+def _far_tails(c: np.ndarray, sigma: float, weights: np.ndarray | None) -> dict[str, float]:
+    """Probability [-] and scale [m] of each exponential tail, estimated beyond T = FAR_TAIL · σ.
+
+    For a tail π · Exp(s) the excess beyond T is again Exp(s) (memorylessness) and its share
+    is π e^(−T/s): s = mean(x − T) over the residuals x beyond T (about the core mean),
+    π = share · e^(T/s). The EM's own tail also takes the core's shoulders (ranges 3–8 σ
+    out, which real devices have and a Gaussian lacks) and then simulates them as outliers of
+    the big tail's size; beyond T only the outliers count.
+    """
+    w = np.ones(c.size) if weights is None else weights
+    total = float(np.sum(w))
+    threshold = FAR_TAIL * sigma
+    out = {}
+    for side, excess in (("positive", c - threshold), ("negative", -c - threshold)):
+        beyond = excess > 0
+        n = float(np.sum(w[beyond]))
+        if n <= 0 or total <= 0:
+            out[f"{side}_probability"], out[f"{side}_scale"] = 0.0, float("nan")
+            continue
+        scale = float(np.sum(w[beyond] * excess[beyond]) / n)
+        out[f"{side}_probability"] = float(min(n / total * np.exp(threshold / scale), 1.0))
+        out[f"{side}_scale"] = scale
+    return out
+
+
 def _interval(value: float, values: np.ndarray, confidence: float, n_blocks: int, signed: bool) -> tuple[float, float]:
     """Percentile interval of the replicates, widened for the few blocks a run holds.
 
@@ -329,8 +360,7 @@ def fit_motion(
             "sigma": mix.sigma, "sigma_common": float(np.sqrt(split.common)),
             "sigma_independent": float(np.sqrt(independent)),
             "sigma_in_motion": float(np.sqrt(max(independent - v_static, 0.0))),
-            "positive_probability": mix.positive_probability, "positive_scale": mix.positive_scale,
-            "negative_probability": mix.negative_probability, "negative_scale": mix.negative_scale,
+            **_far_tails(split.c, mix.sigma, weights),
             "rho": rho, "correlation_time": correlation_time(rho, interval),
         }
 

@@ -19,7 +19,7 @@ def motion_terms(fit: MotionFit) -> MotionTerms:
     independent part beyond the static σ); correlation time as fitted (ρ₁ ≥ 1:
     ``MAX_CORRELATION_TIME``). Outliers: the simulator has one outlier process, exponential
     excess of one sign, so the device gets the *dominant* tail (:meth:`MotionFit.dominant_tail`,
-    the one adding more variance) with its probability and scale; the other tail's share stays
+    the larger mean excess per range) with its probability and scale; the other tail's share stays
     in the fit report. The simulated excess is always a long range: a dominant tail of short
     ranges is simulated with its size but the opposite sign (with a far, compact anchor
     cluster the position error of a range off by ±x has about the same size).
