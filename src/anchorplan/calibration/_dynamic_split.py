@@ -85,15 +85,27 @@ def independent_bins(data: RunRanges, device: DeviceModel, latency: float, e: np
     distance = data.distances(latency)[0]
     edges = device.sigma_bin_edges
     index = np.clip(np.searchsorted(edges, distance, side="right") - 1, 0, len(edges) - 2)
-    out = []
+    counts, values = [], []
     for b in range(len(edges) - 1):
         use = index == b
         weight = float(np.sum(split.r[use]))
-        n = int(use.sum())
+        counts.append(int(use.sum()))
         # σ² of the bin's core (soft weights, as the EM's σ) less the common part.
-        value = (float(np.sqrt(max(np.sum(split.r[use] * split.c[use] ** 2) / weight - split.common, 0.0)))
-                 if n >= MIN_BIN_RANGES and weight > 0 else float(np.sqrt(split.independent)))
-        out.append((float(edges[b]), float(edges[b + 1]), n, value))
+        values.append(float(np.sqrt(max(np.sum(split.r[use] * split.c[use] ** 2) / weight - split.common, 0.0)))
+                      if weight > 0 else float("nan"))
+    # A bin with too few ranges borrows from the nearest bin with enough (the scatter changes
+    # with distance: the run's overall value would misstate the far bins, which the geometry
+    # multiplies most); none with enough: the overall value.
+    good = [b for b, n in enumerate(counts) if n >= MIN_BIN_RANGES]
+    out = []
+    for b in range(len(edges) - 1):
+        if b in good:
+            value = values[b]
+        elif good:
+            value = values[min(good, key=lambda g: (abs(g - b), g))]
+        else:
+            value = float(np.sqrt(split.independent))
+        out.append((float(edges[b]), float(edges[b + 1]), counts[b], value))
     return tuple(out)
 
 
