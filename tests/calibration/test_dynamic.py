@@ -142,3 +142,15 @@ def test_cli_refuses_bad_options_and_writes_nothing(tmp_path, option, value):
 def test_static_mode_takes_one_file(tmp_path):
     result = CliRunner().invoke(app, ["calibrate", "a.csv", "b.csv", "--out", str(tmp_path / "d.yaml")])
     assert result.exit_code == 2 and "exactly one" in result.output
+
+
+def test_distance_bins_without_ranges_borrow_from_the_nearest_bin_with_enough():
+    # The synthetic tag stays 3–20 m from the anchors: bins 0–2 m and 30–100 m hold no ranges.
+    device = DeviceModel(name="binned", accuracy=0.05, sigma_bin_edges=(0.0, 2.0, 10.0, 30.0, 100.0),
+                         sigma=(0.03, 0.03, 0.03, 0.03), motion=MotionTerms(**TRUTH))
+    fit = fit_motion(synthetic_run(device, duration=60.0, seed=3), device, n_replicates=0)
+    (_, _, n0, v0), (_, _, n1, v1), (_, _, n2, v2), (_, _, n3, v3) = fit.independent_bins
+    assert n0 == 0 and n3 == 0 and n1 > 200 and n2 > 200
+    assert v0 == v1 and v3 == v2
+    # The kernel's σ does not depend on distance: both bins near √(0.03² + 0.05²).
+    assert v1 == pytest.approx(np.hypot(0.03, 0.05), rel=0.15) and v2 == pytest.approx(np.hypot(0.03, 0.05), rel=0.15)
