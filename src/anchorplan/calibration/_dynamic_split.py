@@ -80,7 +80,8 @@ MIN_BIN_RANGES = 200
 
 def independent_bins(data: RunRanges, device: DeviceModel, latency: float, e: np.ndarray, epoch: np.ndarray,
                       mixture: Mixture) -> tuple[tuple[float, float, int, float], ...]:
-    """σ_ind [m] per distance bin of the device (the last bin takes the ranges beyond it)."""
+    """σ_ind [m] per distance bin of the device (the last bin takes the ranges beyond it):
+    the bin's core σ² less its own common part, both as in :func:`split_core`."""
     split = split_core(e, data.anchor, epoch, mixture, None)
     distance = data.distances(latency)[0]
     edges = device.sigma_bin_edges
@@ -88,11 +89,15 @@ def independent_bins(data: RunRanges, device: DeviceModel, latency: float, e: np
     counts, values = [], []
     for b in range(len(edges) - 1):
         use = index == b
-        weight = float(np.sum(split.r[use]))
+        r, c = split.r[use], split.c[use]
+        weight = float(np.sum(r))
         counts.append(int(use.sum()))
-        # σ² of the bin's core (soft weights, as the EM's σ) less the common part.
-        values.append(float(np.sqrt(max(np.sum(split.r[use] * split.c[use] ** 2) / weight - split.common, 0.0)))
-                      if weight > 0 else float("nan"))
+        # The bin's core σ² (soft weights, as the EM's σ) less its own common part: the
+        # cross-products of its ranges with the other anchors of their epochs.
+        others = split.epoch_sum[epoch[use]] - r * c
+        partners = float(np.sum(r * (split.epoch_weight[epoch[use]] - r)))
+        common = max(float(np.sum(r * c * others)) / partners, 0.0) if partners > 0 else split.common
+        values.append(float(np.sqrt(max(np.sum(r * c * c) / weight - common, 0.0))) if weight > 0 else float("nan"))
     # A bin with too few ranges borrows from the nearest bin with enough (the scatter changes
     # with distance: the run's overall value would misstate the far bins, which the geometry
     # multiplies most); none with enough: the overall value.
