@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
-from typing import Any, Callable, TypeVar
+import gc
+from typing import Any, Callable, Iterator, TypeVar
 
 import typer
 from rich.markup import escape
@@ -56,3 +58,23 @@ def reports_input_errors(function: F) -> F:
             raise report_interruption() from None
 
     return wrapper  # type: ignore[return-value]
+
+
+@contextlib.contextmanager
+def long_lived_imports() -> Iterator[None]:
+    """Import a command's heavy modules (pandas, numba, pydantic, …) without garbage collection.
+
+    Importing them creates ≈ 10⁵ objects that live as long as the process; the cyclic
+    collector, triggered every 700 allocations, scans them again and again (≈ 0.15 s of a
+    design run, three full collections among them) and frees nothing. Frozen afterwards
+    (:func:`gc.freeze`), they are left out of every later collection too, and forked writer
+    processes do not touch their memory pages.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.freeze()
+        if enabled:
+            gc.enable()

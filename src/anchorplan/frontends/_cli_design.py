@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import time
 from pathlib import Path
 from typing import Optional
@@ -11,7 +12,8 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.markup import escape
 from rich.table import Column, Table
 
-from anchorplan.frontends._app import app, console, report_interruption, reports_input_errors
+from anchorplan.frontends._app import app, console, long_lived_imports, report_interruption, reports_input_errors
+from anchorplan.frontends._warm_writer import warm_writer
 
 DEFAULT_EXAMPLE = "paper-case-study"
 
@@ -94,9 +96,26 @@ def design(
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Address of a running Dask scheduler (tcp://host:8786) for --executor dask; without it, an embedded local cluster."),
 ) -> None:
     """Simulate every combination of a scenario and recommend the optimal one (paper eq. 3-4)."""
-    from anchorplan.frontends.results import write_results
-    from anchorplan.models import load_scenario
-    from anchorplan.pipeline import design as run_design
+    # with figures, a writer process forked now imports matplotlib on the core this process
+    # leaves idle while it imports and loads the numba kernels (frontends/_warm_writer.py)
+    with warm_writer(WRITER_MODULES) if figures else contextlib.nullcontext():
+        _design(scenario, out, seed, solver, figures, report, resume, executor, workers, scheduler)
+
+
+#: What a warm writer imports: everything the figure, table and report writers need.
+WRITER_MODULES = ("anchorplan.frontends.results", "anchorplan.frontends.comparisons",
+                  "anchorplan.frontends._comparison_figures", "anchorplan.frontends.figures",
+                  "anchorplan.frontends.report")
+
+
+def _design(scenario: Optional[str], out: Optional[Path], seed: Optional[int], solver: Optional[list[str]],
+            figures: bool, report: bool, resume: bool, executor: str, workers: Optional[int],
+            scheduler: Optional[str]) -> None:
+    """The ``design`` command (see :func:`design`)."""
+    with long_lived_imports():
+        from anchorplan.frontends.results import write_results
+        from anchorplan.models import load_scenario
+        from anchorplan.pipeline import design as run_design
 
     loaded = load_scenario(scenario or DEFAULT_EXAMPLE)
     if solver:

@@ -15,8 +15,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from anchorplan.analysis import COVERAGE_FACTOR, cdf_map_matrix, value_text, verdict_grid  # noqa: E402
-
-DPI = 150
+from anchorplan.frontends._png import DPI, save_png  # noqa: E402,F401  (DPI: its historical home)
 
 #: Verdict colours as in the paper: red (y better), yellow (compatible), green (x better), grey (no verdict).
 VERDICT_COLOURS = ("#d62728", "#f2d22e", "#2ca02c", "#bbbbbb")
@@ -176,5 +175,4 @@ def plot_cdf_maps(grid: Sequence[tuple[str, Sequence[tuple[str, pd.DataFrame]]]]
 
 def save(fig: Figure, path: Path) -> Path:
     """Write ``fig`` as PNG at :data:`DPI`; returns ``path``."""
-    fig.savefig(path, dpi=DPI)  # fixed axes positions: no tight bounding box, which would draw twice
-    return path
+    return save_png(fig, path)  # fixed axes positions: no tight bounding box, which would draw twice

@@ -15,9 +15,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from anchorplan.calibration import CalibrationResult, SampleSizeStudy  # noqa: E402
+from anchorplan.frontends._png import DPI, save_png  # noqa: E402,F401  (DPI: its historical home)
 from anchorplan.validation import ValidationResult  # noqa: E402
 
-DPI = 150
 MEASURED = "tab:blue"
 SIMULATED = "tab:red"
 TRUTH = "0.3"
@@ -26,8 +26,7 @@ MAX_SCATTER = 20000
 
 
 def _save(figure: plt.Figure, path: str | Path) -> Path:
-    path = Path(path)
-    figure.savefig(path, dpi=DPI, bbox_inches="tight")
+    path = save_png(figure, path, tight=True)
     plt.close(figure)
     return path
 

@@ -24,9 +24,8 @@ from anchorplan.analysis import (  # noqa: E402
     variant_label,
     varying_columns,
 )
+from anchorplan.frontends._png import DPI, save_png  # noqa: E402,F401  (DPI: its historical home)
 from anchorplan.pipeline._result import DesignResult, threshold_label  # noqa: E402
-
-DPI = 150
 
 
 def cdf_thresholds(result: DesignResult) -> list[float]:
@@ -192,8 +191,7 @@ def save_design_figures(result: DesignResult, folder: str | Path) -> list[Path]:
     written = []
 
     def save(fig: Figure, name: str) -> None:
-        path = folder / name
-        fig.savefig(path, dpi=DPI, bbox_inches="tight")
+        path = save_png(fig, folder / name, tight=True)
         plt.close(fig)
         written.append(path)
 

@@ -7,6 +7,7 @@ folder at ``--out`` is always a complete old or a complete new one, whatever kil
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import errno
 import json
 import os
@@ -239,6 +240,25 @@ def _quiet_on_ctrl_c(task: Callable[[], object]) -> None:
     task()
 
 
+@dataclasses.dataclass(frozen=True)
+class WriterTask:
+    """A call ``module.function(*args, **kwargs)`` that writes files, named rather than held.
+
+    It pickles (so a warm writer process can run it) and imports ``module`` only where it
+    runs, so the process that plans the writing need not import matplotlib.
+    """
+
+    module: str
+    function: str
+    args: tuple = ()
+    kwargs: dict = dataclasses.field(default_factory=dict)
+
+    def __call__(self) -> object:
+        import importlib
+
+        return getattr(importlib.import_module(self.module), self.function)(*self.args, **self.kwargs)
+
+
 def run_side_by_side(tasks: list[Callable[[], object]]) -> None:
     """Run independent file-writing tasks side by side (forked processes) where the platform can fork.
 
@@ -247,15 +267,24 @@ def run_side_by_side(tasks: list[Callable[[], object]]) -> None:
     A failing child fails the whole write (and so leaves the old results folder in place).
     Inside a daemonic process (a ``multiprocessing.Pool`` worker, where a user may save results
     from a parallel sweep) no child may be started, so the tasks run one after another there.
+    Where the command started a warm writer (:mod:`anchorplan.frontends._warm_writer`, matplotlib
+    already imported) and the tasks pickle, they run there instead.
     """
+    import gc
     import multiprocessing
-    import os
 
-    if (len(tasks) < 2 or (os.cpu_count() or 1) < 2 or "fork" not in multiprocessing.get_all_start_methods()
-            or multiprocessing.current_process().daemon):
+    from anchorplan.frontends._warm_writer import can_fork_writers, take_warm_writer
+
+    warm = take_warm_writer()
+    if warm is not None:
+        if len(tasks) >= 2 and warm.run(tasks):
+            return
+        warm.stop()  # no-op if run() already stopped it
+    if len(tasks) < 2 or not can_fork_writers():
         for task in tasks:
             task()
         return
+    gc.freeze()  # the children then leave the parent's objects (and their memory pages) alone
     context = multiprocessing.get_context("fork")
     children = [context.Process(target=_quiet_on_ctrl_c, args=(task,)) for task in tasks[1:]]
     for child in children:
@@ -310,18 +339,14 @@ def write_results(result: DesignResult, folder: str | Path, figures: bool = True
         layouts_table(result).to_csv(staging / "layouts.csv", index=False)
         if result.placement_search is not None:
             result.placement_search.to_csv(staging / "placement_search.csv", index=False)
-        from anchorplan.frontends.comparisons import write_comparisons
-
-        tasks = [lambda: write_comparisons(result, staging, figures=figures)]
-        if figures:  # matplotlib is imported only here: a run without figures never loads it
-            from anchorplan.frontends.figures import save_design_figures
-
-            tasks.append(lambda: save_design_figures(result, staging))
+        # named, not imported: a warm writer (matplotlib imported there) runs them, and this
+        # process never imports matplotlib; a run without figures never loads it anywhere
+        tasks = [WriterTask("anchorplan.frontends.comparisons", "write_comparisons", (result, staging), {"figures": figures})]
+        if figures:
+            tasks.append(WriterTask("anchorplan.frontends.figures", "save_design_figures", (result, staging)))
         if report:
             # built from the files written above only, so it can run beside the figures
-            from anchorplan.frontends.report import write_report
-
-            tasks.append(lambda: write_report(staging))
+            tasks.append(WriterTask("anchorplan.frontends.report", "write_report", (staging,)))
         run_side_by_side(tasks)
         if extra is not None:
             extra(result, staging)

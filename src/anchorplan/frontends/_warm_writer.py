@@ -1,0 +1,176 @@
+"""A writer process forked before the simulation, so that importing matplotlib costs the run nothing.
+
+On a machine with a few cores a design run is one busy core most of the time before it
+simulates (Python importing pandas, numba and pydantic; numba loading its cached kernels)
+and both cores busy after it (the figures, the tables and the report, side by side). Every
+writer process used to import matplotlib and the figure modules itself after the
+simulation, ≈ 0.3–0.4 s of CPU each on the busy part of the run. The warm writer is forked
+when the ``design`` command starts: it imports the writers on the idle core while the
+command itself imports and simulates, then waits. :func:`~anchorplan.frontends.results.run_side_by_side`
+hands it the writing tasks (pickled: ``functools.partial`` of module-level functions); it
+runs them side by side (forking from its warm state) and answers one byte.
+
+The process ignores Ctrl-C (the command answers it, and stops the writer first); it ends
+when its pipe closes (the command finished or died), and a SIGTERM stops it and every
+writer it started.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import os
+import pickle
+import signal
+import struct
+import sys
+from typing import Callable, Iterator, Sequence
+
+_OK, _FAILED = b"\x00", b"\x01"
+
+
+class WarmWriter:
+    """The parent's handle on a forked writer process (POSIX ``fork`` only).
+
+    Parameters
+    ----------
+    modules : sequence of str
+        Modules the writer imports at once (the figure and report writers).
+    """
+
+    def __init__(self, modules: Sequence[str]) -> None:
+        requests, self._requests = os.pipe()
+        self._answers, answers = os.pipe()
+        self.pid = os.fork()
+        if self.pid == 0:  # the writer
+            os.close(self._requests)
+            os.close(self._answers)
+            _serve(requests, answers, modules)  # never returns
+        os.close(requests)
+        os.close(answers)
+
+    def run(self, tasks: list[Callable[[], object]]) -> bool:
+        """Run ``tasks`` in the writer, side by side, and wait for them.
+
+        Returns
+        -------
+        bool
+            False if the tasks cannot be pickled (nothing was sent, the writer is stopped):
+            run them here instead.
+
+        Raises
+        ------
+        RuntimeError
+            A task failed in the writer (its traceback is on stderr).
+        """
+        try:
+            payload = pickle.dumps(tasks, protocol=pickle.HIGHEST_PROTOCOL)
+        except (pickle.PicklingError, TypeError, AttributeError):
+            self.stop()
+            return False
+        try:
+            with os.fdopen(self._take("_requests"), "wb") as pipe:
+                pipe.write(struct.pack("<Q", len(payload)) + payload)
+            with os.fdopen(self._take("_answers"), "rb") as pipe:
+                answer = pipe.read(1)
+        except BaseException:
+            # Ctrl-C (or a failure) while the writer writes: the staging folder is deleted next,
+            # so the writer and the processes it forked are stopped (and waited for) first
+            self.stop()
+            raise
+        os.waitpid(self.pid, 0)
+        if answer != _OK:
+            raise RuntimeError("writing figures failed in a worker process")
+        return True
+
+    def stop(self) -> None:
+        """Stop the writer and every writer it started; wait for it."""
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(self.pid, signal.SIGTERM)
+        with contextlib.suppress(ChildProcessError):
+            os.waitpid(self.pid, 0)
+        for name in ("_requests", "_answers"):
+            fd = self._take(name)
+            if fd >= 0:
+                os.close(fd)
+
+    def _take(self, name: str) -> int:
+        """A pipe end, handed over once (closed by its taker; -1 afterwards)."""
+        fd = getattr(self, name)
+        setattr(self, name, -1)
+        return fd
+
+
+def _stop_on_sigterm(signum: int, frame: object) -> None:
+    raise SystemExit(128 + signum)  # unwinds run_side_by_side, which stops its own children
+
+
+def _serve(requests: int, answers: int, modules: Sequence[str]) -> None:
+    """The writer process: import, wait for tasks, run them, answer, exit (never returns)."""
+    code = 1
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, _stop_on_sigterm)
+        _CURRENT[:] = []  # the parent's handle, copied by fork: not this process's to use
+        from anchorplan.frontends._app import long_lived_imports
+
+        with long_lived_imports():
+            for name in modules:
+                importlib.import_module(name)
+        with os.fdopen(requests, "rb") as pipe:
+            header = pipe.read(8)
+            if len(header) < 8:  # the command ended without writing: nothing to do
+                code = 0
+                return
+            (size,) = struct.unpack("<Q", header)
+            tasks = pickle.loads(pipe.read(size))
+        from anchorplan.frontends.results import run_side_by_side
+
+        run_side_by_side(tasks)
+        code = 0
+    except SystemExit:
+        pass  # stopped by the command (SIGTERM): it reports what happened
+    except BaseException:  # noqa: BLE001  (a failing task: reported to the command as a failure)
+        import traceback
+
+        traceback.print_exc()
+    finally:
+        with contextlib.suppress(OSError):
+            os.write(answers, _OK if code == 0 else _FAILED)
+        with contextlib.suppress(Exception):
+            sys.stderr.flush()
+        os._exit(code)  # no atexit handlers, no flushing of buffers copied from the parent
+
+
+#: The warm writer of this process, if one was started (at most one).
+_CURRENT: list[WarmWriter] = []
+
+
+def take_warm_writer() -> WarmWriter | None:
+    """The started warm writer, handed out once (then it is the caller's to run or stop)."""
+    return _CURRENT.pop() if _CURRENT else None
+
+
+def can_fork_writers() -> bool:
+    """Whether writers can run side by side here: ``fork``, two cores or more, not a daemon."""
+    import multiprocessing
+
+    return ((os.cpu_count() or 1) >= 2 and "fork" in multiprocessing.get_all_start_methods()
+            and not multiprocessing.current_process().daemon)
+
+
+@contextlib.contextmanager
+def warm_writer(modules: Sequence[str]) -> Iterator[None]:
+    """Start a warm writer importing ``modules`` for the block; stopped at its end if unused."""
+    if not can_fork_writers():
+        yield
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    _CURRENT[:] = [WarmWriter(modules)]
+    try:
+        yield
+    finally:
+        unused = take_warm_writer()
+        if unused is not None:
+            unused.stop()
