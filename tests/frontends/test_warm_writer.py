@@ -1,0 +1,148 @@
+"""The warm writer: a process forked before the simulation that runs the writing tasks later."""
+
+from __future__ import annotations
+
+import functools
+import os
+import signal
+import time
+
+import pytest
+
+from anchorplan.frontends import _warm_writer
+from anchorplan.frontends._warm_writer import WarmWriter, take_warm_writer, warm_writer
+from anchorplan.frontends.results import WriterTask, run_side_by_side
+
+posix_only = pytest.mark.skipif(not _warm_writer.can_fork_writers(), reason="needs fork and two cores")
+
+
+def _write(path: str, text: str) -> None:
+    with open(path, "w") as file:
+        file.write(f"{text} {os.getpid()}")
+
+
+def _fail() -> None:
+    raise ValueError("this writer fails")
+
+
+def _slow_write(path: str) -> None:
+    time.sleep(3)
+    _write(path, "written after the command gave up")
+
+
+def _reaped(pid: int) -> bool:
+    try:
+        os.waitpid(pid, os.WNOHANG)
+    except ChildProcessError:
+        return True
+    return False
+
+
+@posix_only
+def test_the_tasks_run_in_the_writer_side_by_side_and_it_is_reaped(tmp_path):
+    writer = WarmWriter(["json"])
+    paths = [tmp_path / f"{k}.txt" for k in range(3)]
+    assert writer.run([functools.partial(_write, str(p), f"task {k}") for k, p in enumerate(paths)])
+    pids = [int(p.read_text().split()[-1]) for p in paths]
+    assert pids[0] == writer.pid  # the first task in the writer itself, the others in processes it forked
+    assert len(set(pids)) == 3 and os.getpid() not in pids
+    assert _reaped(writer.pid)
+
+
+@posix_only
+def test_a_failing_task_fails_the_run(tmp_path, capfd):
+    writer = WarmWriter([])
+    with pytest.raises(RuntimeError, match="failed in a worker process"):
+        writer.run([functools.partial(_write, str(tmp_path / "a.txt"), "a"), _fail])
+    assert "ValueError: this writer fails" in capfd.readouterr().err
+    assert _reaped(writer.pid)
+
+
+@posix_only
+def test_tasks_that_do_not_pickle_run_here_and_the_writer_is_stopped(tmp_path):
+    target = tmp_path / "here.txt"
+    with warm_writer([]):
+        writer = _warm_writer._CURRENT[0]
+        run_side_by_side([lambda: _write(str(target), "lambda"), lambda: None])  # lambdas do not pickle
+        assert take_warm_writer() is None  # handed out once
+    assert int(target.read_text().split()[-1]) == os.getpid()
+    assert _reaped(writer.pid)
+
+
+@posix_only
+def test_an_unused_writer_is_stopped_quietly_when_the_block_ends(capfd):
+    with warm_writer(["json"]):
+        pid = _warm_writer._CURRENT[0].pid
+    assert _reaped(pid)
+    assert capfd.readouterr().err == ""
+
+
+@posix_only
+def test_ctrl_c_while_waiting_stops_the_writer_and_its_children_first(tmp_path):
+    marker = tmp_path / "late.txt"
+    writer = WarmWriter([])
+    previous = signal.signal(signal.SIGALRM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    signal.setitimer(signal.ITIMER_REAL, 0.5)  # Ctrl-C while the command waits for the answer
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            writer.run([functools.partial(time.sleep, 0), functools.partial(_slow_write, str(marker))])
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    assert _reaped(writer.pid)
+    time.sleep(3.5)
+    assert not marker.exists()
+
+
+def test_a_writer_task_is_a_named_call_that_pickles(tmp_path):
+    import pickle
+
+    task = WriterTask("os.path", "join", (str(tmp_path), "a"), {})
+    assert pickle.loads(pickle.dumps(task))() == os.path.join(str(tmp_path), "a")
+
+
+DESIGN_SCRIPT = """
+import sys
+from anchorplan.frontends.cli import main
+try:
+    main()
+except SystemExit as stop:
+    assert not stop.code, stop.code
+print("matplotlib imported here:", "matplotlib" in sys.modules)
+"""
+
+
+@posix_only
+def test_design_with_figures_draws_them_in_the_warm_writer_only(tiny_data, tmp_path):
+    # a fresh interpreter, as the command runs: its own process never imports matplotlib, and the
+    # files are those of the same run without the warm writer (figures drawn by the library call)
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import numpy as np
+    import yaml
+    from PIL import Image
+
+    import anchorplan as ap
+
+    scenario = tmp_path / "tiny.yaml"
+    scenario.write_text(yaml.safe_dump(tiny_data))
+    script = tmp_path / "design.py"
+    script.write_text(DESIGN_SCRIPT)
+    src = str(Path(__file__).resolve().parents[2] / "src")
+    environment = {**os.environ, "PYTHONPATH": os.pathsep.join([src, os.environ.get("PYTHONPATH", "")])}
+    run = subprocess.run([sys.executable, str(script), "design", str(scenario), "--out", str(tmp_path / "cli"), "--no-resume"],
+                         env=environment, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert "matplotlib imported here: False" in run.stdout
+    ap.design(ap.load_scenario(scenario)).save(tmp_path / "api")
+    written = sorted(p.relative_to(tmp_path / "api") for p in (tmp_path / "api").rglob("*") if p.is_file())
+    assert sorted(p.relative_to(tmp_path / "cli") for p in (tmp_path / "cli").rglob("*") if p.is_file()) == written
+    assert any(p.suffix == ".png" for p in written)
+    for name in written:
+        a, b = tmp_path / "api" / name, tmp_path / "cli" / name
+        if name.suffix == ".png":
+            assert np.array_equal(np.asarray(Image.open(a)), np.asarray(Image.open(b))), name
+        else:
+            assert a.read_bytes() == b.read_bytes(), name
