@@ -65,16 +65,18 @@ def long_lived_imports() -> Iterator[None]:
     """Import a command's heavy modules (pandas, numba, pydantic, …) without garbage collection.
 
     Importing them creates ≈ 10⁵ objects that live as long as the process; the cyclic
-    collector, triggered every 700 allocations, scans them again and again (≈ 0.15 s of a
-    design run, three full collections among them) and frees nothing. Frozen afterwards
-    (:func:`gc.freeze`), they are left out of every later collection too, and forked writer
-    processes do not touch their memory pages.
+    collector, triggered every 700 allocations, scans them again and again (≈ 0.2 s of CPU
+    of a design run, three full collections among them) and frees nothing. Frozen afterwards
+    (:func:`gc.freeze`), they are left out of every later collection too. Only the first
+    time in a process: a freeze also keeps whatever garbage is pending, so a process that runs
+    many commands (a test session) does not pile it up.
     """
     enabled = gc.isenabled()
     gc.disable()
     try:
         yield
     finally:
-        gc.freeze()
+        if gc.get_freeze_count() == 0:
+            gc.freeze()
         if enabled:
             gc.enable()

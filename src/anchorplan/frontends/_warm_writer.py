@@ -18,6 +18,7 @@ writer it started.
 from __future__ import annotations
 
 import contextlib
+import gc
 import importlib
 import os
 import pickle
@@ -117,6 +118,7 @@ def _serve(requests: int, answers: int, modules: Sequence[str]) -> None:
         with long_lived_imports():
             for name in modules:
                 importlib.import_module(name)
+        gc.freeze()  # a short-lived process: nothing it holds now needs collecting
         with os.fdopen(requests, "rb") as pipe:
             header = pipe.read(8)
             if len(header) < 8:  # the command ended without writing: nothing to do

@@ -234,9 +234,11 @@ def replace_folder(folder: str | Path, fill: Callable[[Path], None]) -> Path:
 def _quiet_on_ctrl_c(task: Callable[[], object]) -> None:
     """A forked writer: Ctrl-C reaches the whole process group, but only the parent answers
     it (one line); a child would print a traceback of its own."""
+    import gc
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    gc.freeze()  # what the parent made is left out of this short-lived child's collections
     task()
 
 
@@ -270,7 +272,6 @@ def run_side_by_side(tasks: list[Callable[[], object]]) -> None:
     Where the command started a warm writer (:mod:`anchorplan.frontends._warm_writer`, matplotlib
     already imported) and the tasks pickle, they run there instead.
     """
-    import gc
     import multiprocessing
 
     from anchorplan.frontends._warm_writer import can_fork_writers, take_warm_writer
@@ -284,7 +285,6 @@ def run_side_by_side(tasks: list[Callable[[], object]]) -> None:
         for task in tasks:
             task()
         return
-    gc.freeze()  # the children then leave the parent's objects (and their memory pages) alone
     context = multiprocessing.get_context("fork")
     children = [context.Process(target=_quiet_on_ctrl_c, args=(task,)) for task in tasks[1:]]
     for child in children:
