@@ -43,4 +43,4 @@ def test_the_checker_sees_lazy_and_relative_imports(tmp_path):
     # the check must not pass vacuously: a lazy import inside a method is found
     source = PACKAGE / "frontends" / "results.py"
     assert "anchorplan.pipeline._result" in imported_modules(source)
-    assert "anchorplan.frontends.report" in imported_modules(source)
+    assert "anchorplan.frontends._warm_writer" in imported_modules(source)  # inside run_side_by_side
