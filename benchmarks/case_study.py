@@ -160,11 +160,12 @@ def compare_with_baseline(baseline_src: Path, tmp: Path, repeats: int) -> None:
 
 BREAKDOWN = textwrap.dedent(
     """
-    import contextlib, importlib, os, sys, time
+    import contextlib, importlib, os, resource, sys, time
     START = float(os.environ["BENCHMARK_START"])  # time.time() just before the parent started this process
-    marks = [("", 0.0, 0.0, 0.0)]
+    marks = [("", 0.0, 0.0, 0.0, 0.0)]
     def mark(name):
-        marks.append((name, time.time() - START, time.process_time(), time.thread_time()))
+        children = resource.getrusage(resource.RUSAGE_CHILDREN)
+        marks.append((name, time.time() - START, time.process_time(), time.thread_time(), children.ru_utime + children.ru_stime))
     def wrap(module, attr, before, after):
         mod = importlib.import_module(module)
         function = getattr(mod, attr)
@@ -197,8 +198,8 @@ BREAKDOWN = textwrap.dedent(
         pass
     mark("folder swapped in, summary printed")
     print("BREAKDOWN")
-    for (_, w0, c0, t0), (name, w, c, t) in zip(marks, marks[1:]):
-        print(f"{name}|{w - w0:.3f}|{c - c0:.3f}|{t - t0:.3f}")
+    for (_, w0, c0, t0, k0), (name, w, c, t, k) in zip(marks, marks[1:]):
+        print(f"{name}|{w - w0:.3f}|{c - c0:.3f}|{t - t0:.3f}|{k - k0:.3f}")
     """
 )
 
@@ -207,8 +208,8 @@ def breakdown(flags: tuple[str, ...], tmp: Path, repeats: int) -> None:
     """Where a run's time goes: wall, process CPU and main-thread CPU per stage, best of ``repeats``.
 
     The stages are marked by wrapping a few functions of the design command in the child;
-    the CPU of a process forked by a stage (the writers) counts only where it was waited for,
-    in its wall time otherwise. The best of each stage is taken separately, so the sum of
+    "writers CPU" is that of the processes it forked, counted in the stage that waited for
+    them (the warm writer's imports, done during the earlier stages, included). The best of each stage is taken separately, so the sum of
     the best is a little below the best total.
     """
     script = Path(tempfile.mkstemp(suffix=".py")[1])
@@ -225,13 +226,13 @@ def breakdown(flags: tuple[str, ...], tmp: Path, repeats: int) -> None:
             rows.setdefault(name, []).append(tuple(float(v) for v in values))
     script.unlink()
     print(f"\nwhere the time goes, {' '.join(flags) or 'figures, report'} (best of {repeats} per stage, load {min(loads):.1f}-{max(loads):.1f}):")
-    print(f"{'stage (ends when)':<48}{'wall [s]':>9}{'CPU [s]':>9}{'main thread CPU [s]':>21}")
-    total = [0.0, 0.0, 0.0]
+    print(f"{'stage (ends when)':<48}{'wall [s]':>9}{'CPU [s]':>9}{'main thread CPU [s]':>21}{'writers CPU [s]':>17}")
+    total = [0.0] * 4
     for name, values in rows.items():
-        best = [min(v[k] for v in values) for k in range(3)]
+        best = [min(v[k] for v in values) for k in range(4)]
         total = [a + b for a, b in zip(total, best)]
-        print(f"{name:<48}{best[0]:>9.3f}{best[1]:>9.3f}{best[2]:>21.3f}")
-    print(f"{'sum of the best':<48}{total[0]:>9.3f}{total[1]:>9.3f}{total[2]:>21.3f}")
+        print(f"{name:<48}{best[0]:>9.3f}{best[1]:>9.3f}{best[2]:>21.3f}{best[3]:>17.3f}")
+    print(f"{'sum of the best':<48}{total[0]:>9.3f}{total[1]:>9.3f}{total[2]:>21.3f}{total[3]:>17.3f}")
 
 
 def baseline_checkout(ref: str, tmp: Path) -> Path:
