@@ -146,3 +146,13 @@ def test_design_with_figures_draws_them_in_the_warm_writer_only(tiny_data, tmp_p
             assert np.array_equal(np.asarray(Image.open(a)), np.asarray(Image.open(b))), name
         else:
             assert a.read_bytes() == b.read_bytes(), name
+
+
+def test_without_a_process_to_spare_the_command_runs_without_a_warm_writer(monkeypatch):
+    def no_fork():
+        raise BlockingIOError(11, "Resource temporarily unavailable")
+
+    monkeypatch.setattr(_warm_writer, "can_fork_writers", lambda: True)
+    monkeypatch.setattr(os, "fork", no_fork)
+    with warm_writer(["json"]):
+        assert take_warm_writer() is None

@@ -42,7 +42,12 @@ class WarmWriter:
     def __init__(self, modules: Sequence[str]) -> None:
         requests, self._requests = os.pipe()
         self._answers, answers = os.pipe()
-        self.pid = os.fork()
+        try:
+            self.pid = os.fork()
+        except OSError:
+            for fd in (requests, self._requests, self._answers, answers):
+                os.close(fd)
+            raise
         if self.pid == 0:  # the writer
             os.close(self._requests)
             os.close(self._answers)
@@ -169,7 +174,11 @@ def warm_writer(modules: Sequence[str]) -> Iterator[None]:
         return
     sys.stdout.flush()
     sys.stderr.flush()
-    _CURRENT[:] = [WarmWriter(modules)]
+    try:
+        _CURRENT[:] = [WarmWriter(modules)]
+    except OSError:  # no process to spare (EAGAIN, ENOMEM): the writers start after the simulation
+        yield
+        return
     try:
         yield
     finally:
