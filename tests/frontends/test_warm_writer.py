@@ -156,3 +156,12 @@ def test_without_a_process_to_spare_the_command_runs_without_a_warm_writer(monke
     monkeypatch.setattr(os, "fork", no_fork)
     with warm_writer(["json"]):
         assert take_warm_writer() is None
+
+
+@posix_only
+def test_a_writer_whose_imports_failed_leaves_the_tasks_to_the_command(tmp_path, capfd):
+    writer = WarmWriter(["anchorplan.no_such_module"])
+    os.waitpid(writer.pid, 0)  # it has ended (reaped here; stop() then finds nothing to wait for)
+    target = tmp_path / "here.txt"
+    assert not writer.run([functools.partial(_write, str(target), "here"), functools.partial(time.sleep, 0)])
+    assert "No module named 'anchorplan.no_such_module'" in capfd.readouterr().err

@@ -7,8 +7,9 @@ writer process used to import matplotlib and the figure modules itself after the
 simulation, ≈ 0.3–0.4 s of CPU each on the busy part of the run. The warm writer is forked
 when the ``design`` command starts: it imports the writers on the idle core while the
 command itself imports and simulates, then waits. :func:`~anchorplan.frontends.results.run_side_by_side`
-hands it the writing tasks (pickled: ``functools.partial`` of module-level functions); it
-runs them side by side (forking from its warm state) and answers one byte.
+hands it the writing tasks (pickled: :class:`~anchorplan.frontends.results.WriterTask`, a
+module and a function name each); it runs them side by side (forking from its warm state) and
+answers one byte.
 
 The process ignores Ctrl-C (the command answers it, and stops the writer first); it ends
 when its pipe closes (the command finished or died), and a SIGTERM stops it and every
@@ -61,8 +62,8 @@ class WarmWriter:
         Returns
         -------
         bool
-            False if the tasks cannot be pickled (nothing was sent, the writer is stopped):
-            run them here instead.
+            False if the tasks cannot be pickled or the writer is gone (it is stopped, nothing
+            ran there): run them here instead.
 
         Raises
         ------
@@ -77,6 +78,13 @@ class WarmWriter:
         try:
             with os.fdopen(self._take("_requests"), "wb") as pipe:
                 pipe.write(struct.pack("<Q", len(payload)) + payload)
+        except BrokenPipeError:  # it ended early (its imports failed, say; its traceback is shown)
+            self.stop()
+            return False
+        except BaseException:
+            self.stop()
+            raise
+        try:
             with os.fdopen(self._take("_answers"), "rb") as pipe:
                 answer = pipe.read(1)
         except BaseException:
