@@ -105,7 +105,7 @@ def design(
 #: What a warm writer imports: everything the figure, table and report writers need.
 WRITER_MODULES = ("anchorplan.frontends.results", "anchorplan.frontends.comparisons",
                   "anchorplan.frontends._comparison_figures", "anchorplan.frontends.figures",
-                  "anchorplan.frontends.report")
+                  "anchorplan.frontends._heatmap_figures", "anchorplan.frontends.report")
 
 
 def _design(scenario: Optional[str], out: Optional[Path], seed: Optional[int], solver: Optional[list[str]],
