@@ -19,7 +19,9 @@ import numpy as np
 import pandas as pd
 import yaml
 
+
 from anchorplan import analysis
+from anchorplan._json import plain
 from anchorplan._errors import InputError
 from anchorplan.models._scenario import Scenario
 from anchorplan.pipeline._result import DesignResult
@@ -171,7 +173,7 @@ def report_data(folder: ResultsFolder) -> dict[str, Any]:
             "coverage_factor": analysis.COVERAGE_FACTOR, "varying": varying,
             "domain": scenario.environment.bounds.tolist(),
         },
-        "recommendations": summary["recommendations"],
+        "recommendations": plain(summary["recommendations"]),
         "warnings": list(summary.get("warnings", ())),
         "scenario_yaml": folder.scenario_text,
         "combinations": {"columns": [str(c) for c in table.columns],

@@ -47,6 +47,10 @@ def _percent(value: float | None) -> str:
     return "—" if value is None or not math.isfinite(value) else f"{100 * value:.1f} %"
 
 
+def _metres(value: float | None) -> str:
+    return "—" if value is None or not math.isfinite(value) else f"{value:.3f} m"
+
+
 def recommendation_html(data: dict[str, Any]) -> str:
     """The recommendation per error threshold: N, coordinates, F with limits, errors, cost, reason."""
     meta, parts = data["meta"], []
@@ -63,7 +67,7 @@ solver {html.escape(best['solver'])} (combination {best['combination']})</p>
 <ul>
 <li>F({best['threshold']:g} m) = <b>{_percent(best['fraction'])}</b> ({_percent(best['fraction_low'])}, {_percent(best['fraction_up'])})
 at {100 * meta['confidence']:g} % confidence; required {100 * meta['coverage']:g} %</li>
-<li>mean error {best['mean_error']:.3f} m, 95th percentile {best['p95_error']:.3f} m</li>
+<li>mean error {_metres(best['mean_error'])}, 95th percentile {_metres(best['p95_error'])}</li>
 <li>energy {_si(best['energy'], 'J')}, time {_si(best['time'], 's')} per localization</li>
 <li>why: {html.escape(best['reason'])}</li>
 </ul>

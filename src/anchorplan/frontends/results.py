@@ -23,16 +23,9 @@ import pandas as pd
 import yaml
 
 from anchorplan._fault import fault_point
+from anchorplan._json import plain
 from anchorplan._results_writer import register_results_writer
 from anchorplan.pipeline._result import DesignResult
-
-
-def _json_default(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
 def layouts_table(result: DesignResult) -> pd.DataFrame:
@@ -335,7 +328,8 @@ def write_results(result: DesignResult, folder: str | Path, figures: bool = True
         resolved = result.scenario.model_dump(mode="json")
         resolved["seed"] = result.seed
         (staging / "scenario.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False, allow_unicode=True))
-        (staging / "summary.json").write_text(json.dumps(result.summary(), indent=2, default=_json_default))
+        # NaN (every tag of a combination failed) is written as null: summary.json stays valid JSON
+        (staging / "summary.json").write_text(json.dumps(plain(result.summary()), indent=2, allow_nan=False))
         result.combinations.to_csv(staging / "combinations.csv", index=False)
         result.errors.to_parquet(staging / "errors.parquet", index=False)
         layouts_table(result).to_csv(staging / "layouts.csv", index=False)

@@ -3,30 +3,13 @@
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from anchorplan._json import plain
 from anchorplan.validation._validate import ValidationResult
-
-
-def plain(value: Any) -> Any:
-    """JSON-ready copy: numpy scalars/arrays to Python, NaN and ±inf to None."""
-    if isinstance(value, dict):
-        return {str(k): plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return plain(value.tolist())
-    if isinstance(value, (np.bool_,)):
-        return bool(value)
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    return value
 
 
 def write_validation_files(result: ValidationResult, folder: str | Path) -> list[Path]:
