@@ -50,14 +50,18 @@ class Domain(_Frozen):
         return self.minimum + np.asarray(self.size, float)
 
     @property
+    def environment(self) -> BoxEnvironment:
+        """The box as an environment (nothing inside it to cross)."""
+        return BoxEnvironment(self.minimum, self.maximum)
+
+    @property
     def bounds(self) -> np.ndarray:
         """(2, 3) array [m]: minimum and maximum corners."""
-        return np.stack([self.minimum, self.maximum])
+        return self.environment.bounds
 
     def contains(self, points: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
         """Whether each point (n, 3) [m] is inside the box (faces included)."""
-        points = np.atleast_2d(np.asarray(points, float))
-        return np.all((points >= self.minimum - tolerance) & (points <= self.maximum + tolerance), axis=1)
+        return self.environment.contains(points, tolerance)
 
 
 class TagRegion(_Frozen):
@@ -320,7 +324,7 @@ class Scenario(_Frozen):
         if self.site is not None:
             return SiteEnvironment(self.site)
         assert self.domain is not None
-        return BoxEnvironment(self.domain.minimum, self.domain.maximum)
+        return self.domain.environment
 
     @model_serializer(mode="wrap")
     def _omit_unused_environment(self, handler: Any) -> Any:
