@@ -12,7 +12,6 @@ from pydantic import BaseModel, ConfigDict
 
 from anchorplan._errors import InputError
 from anchorplan.environment import Site
-from anchorplan.models import Scenario
 from anchorplan.models._loading import validate_model
 
 ROOM = [[0, 0], [10, 0], [10, 8], [0, 8]]
@@ -125,12 +124,6 @@ def test_bad_plan_files(tmp_path, plan, words):
 
 # --- the CLI: exit 2, one line, nothing written -------------------------------------------------
 
-needs_site_scenarios = pytest.mark.skipif(
-    "site" not in Scenario.model_fields, reason="the scenario's site: field comes with the walls-ranging branch"
-)
-
-
-@needs_site_scenarios
 @pytest.mark.parametrize("path, value, words", [
     ("outline", [[0, 0], [10, 8], [10, 0], [0, 8]], ["site.outline", "Self-intersection"]),
     ("walls.0.material", "adamantium", ["site.walls[0].material", "unknown material"]),
