@@ -4,7 +4,7 @@ import anchorplan
 
 EXPECTED = {
     "ARRANGEMENT_STRATEGIES", "DesignChain", "DesignResult", "DeviceModel", "FUSIONS", "InputError",
-    "LocateResult", "Recommendation", "SOLVERS", "Scenario", "Selection", "UnknownNameError",
+    "LocateResult", "Recommendation", "RunError", "SOLVERS", "Scenario", "Selection", "UnknownNameError",
     "design", "device_presets", "ecdf", "ecdf_limits", "example_names", "get_device_preset",
     "ideal_ranges", "load_device_file", "load_scenario", "locate", "localization_errors",
     "normalized_error", "perturb_ranges", "select_combination", "write_results",

@@ -9,7 +9,7 @@ __version__ = "0.1.0"
 # pandas or numba), so the `anchorplan` command reaches its own code (and its Ctrl-C handling) at once,
 # and `anchorplan design` does not pay for scipy.stats (calibration, validation).
 _LAZY = {
-    **dict.fromkeys(("InputError", "UnknownNameError"), "anchorplan._errors"),
+    **dict.fromkeys(("InputError", "RunError", "UnknownNameError"), "anchorplan._errors"),
     **dict.fromkeys(("DeviceModel", "Scenario", "device_presets", "example_names", "get_device_preset",
                      "load_device_file", "load_scenario"), "anchorplan.models"),
     **dict.fromkeys(("ARRANGEMENT_STRATEGIES", "FUSIONS", "DesignChain", "DesignResult", "LayoutScore",
@@ -58,6 +58,7 @@ __all__ = [
     "LayoutScore",
     "LocateResult",
     "Recommendation",
+    "RunError",
     "SOLVERS",
     "SerialExecutor",
     "Scenario",

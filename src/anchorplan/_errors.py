@@ -77,3 +77,16 @@ class UnknownNameError(InputError):
             f"unknown {kind}; valid names are: {', '.join(sorted(valid))}",
         )
         self.valid = sorted(valid)
+
+
+class RunError(RuntimeError):
+    """A run that could not finish for a reason outside its input: a worker process killed
+    (out of memory, say), a disk that filled up.
+
+    The message is one line that says what happened, what was kept and what to do next; the
+    command line prints it without a traceback and exits with code 1.
+    """
+
+    def __init__(self, message: str) -> None:
+        self.message = " ".join(str(message).split())
+        super().__init__(self.message)

@@ -115,3 +115,21 @@ def test_validate_refuses_to_write_over_its_measurements(tmp_path):
     assert "static_points.csv" in run.output and "input" in run.output
     assert _digest(measured) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["exp.yaml", "static_points.csv"]
+
+
+def test_design_refuses_an_output_folder_that_cannot_be_created(tmp_path, tiny_data):
+    # a file where a parent folder should be: refused before the simulation, nothing written
+    scenario = _tiny_file(tmp_path, tiny_data)
+    (tmp_path / "blocker").write_text("not a folder")
+    run = runner.invoke(app, ["design", str(scenario), "--out", str(tmp_path / "blocker" / "deeper" / "out")])
+    assert run.exit_code == 2, run.output
+    assert "--out" in run.output and "blocker" in run.output and "not a folder" in run.output
+    assert "Traceback" not in run.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["blocker", "site"]
+
+
+def test_calibrate_refuses_an_output_file_that_cannot_be_created(tmp_path):
+    ranges = shutil.copy(DATA / "dw1000_static_slice.csv", tmp_path / "ranges.csv")
+    (tmp_path / "blocker").write_text("not a folder")
+    run = runner.invoke(app, ["calibrate", str(ranges), "--out", str(tmp_path / "blocker" / "dev.yaml")])
+    assert run.exit_code == 2 and "--out" in run.output and "not a folder" in run.output

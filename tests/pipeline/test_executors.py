@@ -161,6 +161,24 @@ def test_a_killed_dask_worker_is_replaced_and_the_files_are_the_same(scenario, r
         os.kill(pids[killed[0]], 0)  # it really is gone (its nanny reaped it and starts another)
 
 
+def test_a_killed_pool_worker_is_one_error_and_finished_tasks_stay_in_the_checkpoint(scenario, reference, tmp_path):
+    killed = []
+
+    with ProcessExecutor(2, batch_solves=50) as executor:
+        def kill_one_worker(done: int, total: int) -> None:
+            if not killed:  # the first piece is back: the others are queued or running
+                process = sorted(executor._pool._processes.values(), key=lambda p: p.pid)[0]
+                os.kill(process.pid, signal.SIGKILL)
+                killed.append(process.pid)
+
+        with pytest.raises(ap.RunError, match="SIGKILL.*out-of-memory") as caught:
+            ap.design(scenario, executor=executor, progress=kill_one_worker, checkpoint_dir=tmp_path / "partial")
+    assert killed and "tasks had finished" in caught.value.message and "\n" not in caught.value.message
+    # whatever had finished is kept: the rerun computes only the rest and gives the same files
+    result = ap.design(scenario, checkpoint_dir=tmp_path / "partial")
+    assert _files(result, tmp_path / "out") == reference
+
+
 def test_processes_refuse_steps_that_cannot_be_pickled(scenario):
     with pytest.raises(ap.InputError, match="cannot be sent to worker processes"):
         ap.design(scenario, executor="processes", workers=1, perturbation=lambda *a: None)

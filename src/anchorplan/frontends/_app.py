@@ -8,11 +8,10 @@ import gc
 from typing import Any, Callable, Iterator, TypeVar
 
 import typer
-from rich.markup import escape
 from rich.console import Console
 from rich.markup import escape
 
-from anchorplan._errors import InputError
+from anchorplan._errors import InputError, RunError
 
 app = typer.Typer(
     name="anchorplan",
@@ -26,6 +25,7 @@ error_console = Console(stderr=True, soft_wrap=True)
 
 F = TypeVar("F", bound=Callable[..., Any])
 
+EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, what shells report for Ctrl-C
 
@@ -43,9 +43,11 @@ def report_interruption(message: str = "[yellow]interrupted[/]") -> typer.Exit:
 
 
 def reports_input_errors(function: F) -> F:
-    """Turn an :class:`InputError` into one red line on stderr and exit code 2, and Ctrl-C
-    (while the command reads and checks its input, say) into one line and exit code 130;
-    never a traceback. The message is user text (a field's value): escaped, never markup."""
+    """Turn an :class:`InputError` into one red line on stderr and exit code 2, a run that
+    could not finish (:class:`RunError`: a killed worker; an ``OSError``: a full disk, a file
+    that vanished) into one line and exit code 1, and Ctrl-C (while the command reads and
+    checks its input, say) into one line and exit code 130; never a traceback. The message
+    is user text (a field's value, a path): escaped, never markup."""
 
     @functools.wraps(function)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -54,6 +56,17 @@ def reports_input_errors(function: F) -> F:
         except InputError as exc:
             error_console.print(f"[bold red]error:[/] {escape(exc.message)}", highlight=False, markup=True)
             raise typer.Exit(EXIT_BAD_INPUT) from None
+        except RunError as exc:
+            error_console.print(f"[bold red]error:[/] {escape(exc.message)}", highlight=False, markup=True)
+            raise typer.Exit(EXIT_FAILED) from None
+        except OSError as exc:
+            # outputs are staged and swapped in whole (results.replace_folder), so a failed
+            # write leaves the old results, and a checkpoint keeps the finished work
+            where = f": {exc.filename}" if exc.filename else ""
+            error_console.print(f"[bold red]error:[/] {escape(exc.strerror or str(exc))}{escape(str(where))}; "
+                                "nothing half-written was left — free the space or fix the path, then rerun "
+                                "the same command", highlight=False, markup=True)
+            raise typer.Exit(EXIT_FAILED) from None
         except KeyboardInterrupt:
             raise report_interruption() from None
 

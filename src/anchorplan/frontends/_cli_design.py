@@ -12,6 +12,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.markup import escape
 from rich.table import Column, Table
 
+from anchorplan._errors import RunError
 from anchorplan.frontends._app import app, console, long_lived_imports, report_interruption, reports_input_errors
 from anchorplan.frontends._warm_writer import warm_writer
 
@@ -184,6 +185,10 @@ def _design(scenario: Optional[str], out: Optional[Path], seed: Optional[int], s
         stop_bar()
         kept = f"; finished work is kept in {partial} — rerun the same command to resume" if partial else ""
         raise report_interruption(f"[yellow]interrupted[/]: nothing written to {escape(str(folder))}{escape(kept)}") from None
+    except RunError as exc:
+        stop_bar()
+        kept = f"finished work is kept in {partial} — rerun the same command to resume" if partial else "nothing was kept (--no-resume)"
+        raise RunError(f"{exc.message}; nothing written to {folder}; {kept}") from None
     finally:
         stop_bar()
     elapsed = time.perf_counter() - started

@@ -7,6 +7,8 @@ refuses, with one line naming the option, before anything runs.
 
 from __future__ import annotations
 
+import os
+import tempfile
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -104,3 +106,24 @@ def refuse_overwriting_inputs(
         if where.is_dir() and any(where.iterdir()) and not all((where / m).is_file() for m in RESULTS_MARKERS):
             raise InputError(option, str(target), "is a folder that is neither empty nor an anchorplan results "
                              "folder; it would be replaced whole — choose a new or empty folder")
+    for option, target in {**(files or {}), **(folders or {}), **(scratch or {})}.items():
+        _refuse_unwritable(option, target)
+
+
+def _refuse_unwritable(option: str, target: Path) -> None:
+    """Refuse an output whose folder cannot be written, before any work (not after an hour's run).
+
+    Writers create the missing folders on the way and stage beside the target, so the test is
+    a real one — a probe folder made and removed in the nearest existing ancestor of the target's
+    folder — because permission bits alone do not tell (a read-only mount, ``/sys``, a full quota).
+    """
+    where = _resolved(target).parent
+    while not where.exists() and where != where.parent:
+        where = where.parent
+    if not where.is_dir():
+        raise InputError(option, str(target), f"cannot be created: {where} is a file, not a folder")
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".anchorplan-probe-", dir=where))
+    except OSError as exc:
+        raise InputError(option, str(target), f"cannot be written: {where} refuses new files "
+                         f"({exc.strerror or exc}) — choose a writable location") from None

@@ -12,6 +12,7 @@ from __future__ import annotations
 import html
 import json
 import math
+import os
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -185,6 +186,17 @@ def build_report(folder: str | Path) -> str:
 
 def write_report(folder: str | Path) -> Path:
     """Write ``folder/report.html`` from the results files in ``folder``; returns its path."""
-    path = Path(folder) / REPORT_NAME
-    path.write_text(build_report(folder), encoding="utf-8")
+    return write_whole(Path(folder) / REPORT_NAME, build_report(folder))
+
+
+def write_whole(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path`` so that ``path`` is the complete old file or the complete new
+    one, never a part (``anchorplan report DIR`` rewrites a report in place: a full disk or a
+    Ctrl-C must not leave half of one)."""
+    partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
+    try:
+        partial.write_text(text, encoding="utf-8")
+        os.replace(partial, path)
+    finally:
+        partial.unlink(missing_ok=True)
     return path

@@ -16,7 +16,7 @@ import pandas as pd
 
 from anchorplan._errors import InputError
 from anchorplan.frontends._report_data import plain_frame
-from anchorplan.frontends.report import ASSETS, REPORT_NAME, _json_for_script, page_start
+from anchorplan.frontends.report import ASSETS, REPORT_NAME, _json_for_script, page_start, write_whole
 
 #: CSV tables embedded when present (``static_localizations.csv`` and ``epochs.csv`` feed the 3-D view).
 TABLES = ("static_points.csv", "static_localizations.csv", "waypoints.csv", "paths.csv", "epochs.csv")
@@ -85,9 +85,7 @@ seed {sim.get('seed', '—')}</p>
 
 def write_validation_report(folder: str | Path) -> Path:
     """Write ``folder/report.html`` from the validation files in ``folder``; returns its path."""
-    path = Path(folder) / REPORT_NAME
-    path.write_text(render_validation_report(validation_report_data(folder)), encoding="utf-8")
-    return path
+    return write_whole(Path(folder) / REPORT_NAME, render_validation_report(validation_report_data(folder)))
 
 
 def _version() -> str:

@@ -17,7 +17,7 @@ import time
 import uuid
 from typing import Any, Iterator, Sequence
 
-from anchorplan._errors import InputError
+from anchorplan._errors import InputError, RunError
 from anchorplan.pipeline._evaluate import GroupOutcome
 from anchorplan.pipeline._executors_work import (
     ExecutionStats,
@@ -118,6 +118,12 @@ class DaskExecutor:
             try:
                 for future in distributed.as_completed(futures, loop=client.loop):
                     gather.add(future.result())
+            except distributed.KilledWorker as exc:
+                client.cancel(futures)
+                # the scheduler gave up on a piece after its workers died under it several times
+                raise RunError(f"Dask workers kept dying while running a piece ({exc}); often a worker "
+                               "out of memory: more memory per worker, or a smaller simulation.chunk_size; "
+                               f"{gather.finished} of {len(tasks)} tasks had finished") from None
             except BaseException:
                 client.cancel(futures)
                 raise

@@ -14,9 +14,10 @@ import multiprocessing
 import pickle
 import signal
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from typing import Sequence
 
-from anchorplan._errors import InputError
+from anchorplan._errors import InputError, RunError
 from anchorplan.pipeline._evaluate import GroupOutcome
 from anchorplan.pipeline._executors_work import (
     ExecutionStats,
@@ -103,6 +104,12 @@ class ProcessExecutor:
                 finished, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for future in finished:
                     gather.add(future.result())
+        except BrokenProcessPool:
+            ended = _exit_codes(pool)
+            _stop(pool)
+            self._pool = None
+            raise RunError(f"a worker process ended abruptly ({_describe_exit(ended)}); "
+                           f"{gather.finished} of {len(tasks)} tasks had finished") from None
         except BaseException:
             _stop(pool)
             self._pool = None  # a kept pool is gone too: the next run starts a fresh one
@@ -119,6 +126,24 @@ def _check_pickles(submission) -> None:
     except (pickle.PicklingError, AttributeError, TypeError) as exc:
         raise InputError("executor", "processes", f"the run's steps cannot be sent to worker processes ({exc}); "
                          "define custom steps as module-level functions, or use executor 'serial'") from None
+
+
+def _exit_codes(pool: ProcessPoolExecutor) -> list[int]:
+    """Exit codes of the pool's workers that have ended (negative: the signal that ended them)."""
+    processes = (getattr(pool, "_processes", None) or {}).values()
+    return [p.exitcode for p in processes if p.exitcode is not None]
+
+
+def _describe_exit(codes: list[int]) -> str:
+    """Why a worker ended, in words: ``SIGKILL`` is most often the out-of-memory killer."""
+    killed = [-code for code in codes if code < 0]
+    if signal.SIGKILL in killed:
+        return ("killed by SIGKILL, most often the system's out-of-memory killer: use fewer --workers "
+                "or a smaller simulation.chunk_size")
+    if killed:
+        return f"ended by signal {signal.Signals(killed[0]).name}"
+    failed = [code for code in codes if code]
+    return f"exit code {failed[0]}" if failed else "no exit code was reported"
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:

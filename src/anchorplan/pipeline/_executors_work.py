@@ -242,6 +242,11 @@ class Gatherer:
                 if self.on_done is not None:
                     self.on_done(task, self._done[result.task])
 
+    @property
+    def finished(self) -> int:
+        """Tasks whose every piece has arrived (and been handed to ``on_done``)."""
+        return len(self._done)
+
     def outcomes(self) -> list[GroupOutcome]:
         """The outcomes in the order of ``tasks`` (all must have arrived)."""
         self.stats.wall_seconds = time.perf_counter() - self.started
