@@ -92,6 +92,7 @@ def calibrate_dynamic(
     from anchorplan.calibration._dynamic_runs import run_ranges_from_experiment
     from anchorplan.calibration._dynamic_length import run_length_study
     from anchorplan.frontends._guard import referenced_files, refuse_overwriting_inputs
+    from anchorplan.frontends._cli_measure import _move_into_place
     from anchorplan.frontends.results import repair_folder, staging_folder
     from anchorplan.validation import load_experiment
 
@@ -134,9 +135,5 @@ def calibrate_dynamic(
 
         pd.DataFrame(study.as_records()).to_csv(staging / "run-length.csv", index=False, float_format="%.6g")
         _print_fit(fit, device_name, study)
-        for name_, target in targets.items():
-            target.parent.mkdir(parents=True, exist_ok=True)
-            import os
-
-            os.replace(staging / name_, target)
+        _move_into_place(staging, targets)
     console.print(f"[green]wrote[/] {escape(', '.join(str(p) for p in targets.values()))}")
