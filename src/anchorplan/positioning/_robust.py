@@ -20,10 +20,12 @@ from __future__ import annotations
 from typing import Annotated
 
 import numpy as np
+from numba import njit
 from pydantic import BaseModel, ConfigDict, Field, Strict
 
 from anchorplan.positioning._least_squares import run_kernel
-from anchorplan.positioning._lsq_common import GTOL, LOSS_CODES, MAX_ITERATIONS, XTOL
+from anchorplan.positioning._lm_evaluate import _robust_terms
+from anchorplan.positioning._lsq_common import CAUCHY, GTOL, LINEAR, LOSS_CODES, MAX_ITERATIONS, XTOL
 from anchorplan.positioning._multistart import mirror_multistart
 from anchorplan.positioning._result import LocateResult
 from anchorplan.positioning._validate import MAX_OPTION_INTEGER, as_flat_problems
@@ -57,6 +59,59 @@ class RobustOptions(LevenbergMarquardtOptions):
     f_scale: StrictFloat = Field(
         F_SCALE, gt=0.0, description="Soft margin C [m] between inlier and outlier residuals (scipy's f_scale)."
     )
+
+
+@njit(cache=True, error_model="numpy")
+def _loss_terms_kernel(residuals, loss, f_scale, terms, weights, curvatures):
+    c2 = f_scale * f_scale
+    for i in range(residuals.shape[0]):
+        e = residuals[i]
+        if loss == LINEAR:
+            terms[i] = e * e
+            weights[i] = 1.0
+            curvatures[i] = 1.0
+            continue
+        term, weight, curvature = _robust_terms(e, loss, f_scale)
+        # The kernel's Cauchy term is z (its lanes take one logarithm per group of anchors).
+        terms[i] = c2 * np.log1p(term) if loss == CAUCHY else term
+        weights[i] = weight
+        curvatures[i] = curvature
+
+
+def loss_terms(
+    residuals: np.ndarray, loss: str, f_scale: float = F_SCALE
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cost terms ``C² ρ(z)``, weights ``ρ'(z)`` and curvature weights of residuals e, ``z = e²/C²``.
+
+    The same ρ as ``robust_levenberg_marquardt`` (one implementation, ``_lm_evaluate._robust_terms``),
+    element by element, for callers outside the kernel (the planar refinement of ``validation``).
+
+    Parameters
+    ----------
+    residuals : array [m]
+        Any shape.
+    loss : {"linear", "huber", "soft_l1", "cauchy"}
+    f_scale : float
+        Soft margin C [m] (> 0).
+
+    Returns
+    -------
+    terms : array [m²]
+        ``C² ρ(e²/C²)`` (``e²`` for ``"linear"``), shape of ``residuals``.
+    weights : array [-]
+        ``ρ'(z)`` in (0, 1] (1 for ``"linear"``); ``Σ ρ'_k e_k ∇e_k`` is the gradient of ``½ Σ terms``.
+    curvatures : array [-]
+        ``α = max(ρ' + 2zρ'', 0)`` (1 for ``"linear"``); ``Σ α_k ∇e_k ∇e_kᵀ + ρ'_k e_k ∇²e_k`` is the
+        Hessian of ``½ Σ terms`` (α clipped as scipy does).
+    """
+    if loss not in LOSS_CODES:
+        raise ValueError(f"loss must be one of {sorted(LOSS_CODES)}, got {loss!r}")
+    if not (np.isfinite(f_scale) and f_scale > 0.0):
+        raise ValueError(f"f_scale must be a positive number of metres, got {f_scale!r}")
+    e = np.ascontiguousarray(residuals, dtype=float)
+    terms, weights, curvatures = np.empty(e.size), np.empty(e.size), np.empty(e.size)
+    _loss_terms_kernel(e.reshape(-1), LOSS_CODES[loss], float(f_scale), terms, weights, curvatures)
+    return terms.reshape(e.shape), weights.reshape(e.shape), curvatures.reshape(e.shape)
 
 
 def robust_levenberg_marquardt(
@@ -128,6 +183,7 @@ def _registered(loss: str, title: str):
         " (f_scale [m], max_iterations, xtol, gtol, multistart)."
     )
     solver.options_model = RobustOptions  # type: ignore[attr-defined]
+    solver.loss = loss  # type: ignore[attr-defined]  (read by validation's planar refinement)
     return solver
 
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from anchorplan.positioning import locate
-from anchorplan.validation._planar import planar_least_squares
+from anchorplan.validation._planar_robust import PlanarObjective, planar_objective, planar_refine
 
 MIN_ANCHORS_PLANAR = 3
 MIN_ANCHORS_3D = 4
@@ -50,6 +50,11 @@ class SolverSetup:
         """Fewest ranges an epoch needs to be solved."""
         return MIN_ANCHORS_PLANAR if self.tag_height is not None else MIN_ANCHORS_3D
 
+    @property
+    def planar_objective(self) -> PlanarObjective:
+        """What the planar refinement minimises: the solver's loss, or its residual rejection."""
+        return planar_objective(self.solver, self.options)
+
 
 def _planar_box(anchors: np.ndarray, ranges: np.ndarray, bounds: np.ndarray | None, height: float) -> np.ndarray:
     """Box for the planar start solve: the domain, else every place the ranges can reach."""
@@ -67,12 +72,11 @@ def _solve_complete(setup: SolverSetup, anchors: np.ndarray, ranges: np.ndarray)
         return locate(anchors, ranges, setup.solver, setup.start, bounds=setup.bounds, **setup.options)
     box = _planar_box(anchors, ranges, setup.bounds, setup.tag_height)
     # The experiment's solver, held at the tag height, gives the start; the planar
-    # least squares then finds the true 2-D minimum (see _planar).
+    # refinement then finds the true 2-D minimum of the same loss (see _planar, _planar_robust).
     start = locate(anchors, ranges, setup.solver, setup.start, bounds=box, **setup.options)
     start = np.where(np.isfinite(start), start, box.mean(axis=0))
     xy_bounds = None if setup.bounds is None else setup.bounds[:, :2]
-    positions, _ = planar_least_squares(anchors, ranges, setup.tag_height, start, xy_bounds)
-    return positions
+    return planar_refine(anchors, ranges, setup.tag_height, start, xy_bounds, setup.planar_objective)
 
 
 def solve_epochs(setup: SolverSetup, ranges: np.ndarray) -> np.ndarray:
