@@ -36,7 +36,11 @@ from anchorplan.validation._planar import planar_least_squares
 PLANAR_UNKNOWNS = 2
 """Unknowns of a planar solve (x, y) [-]."""
 MIN_TO_REJECT = PLANAR_UNKNOWNS + 2
-"""Usable anchors a planar problem needs for one to be dropped (≥ 3 kept; ``s_(k)`` needs n > 3)."""
+"""Usable anchors a planar problem needs for one to be dropped (≥ 3 kept; ``s_(k)`` needs n > 3),
+and for a robust loss to act: with 3 anchors a single outlier is not identifiable. On the DW1000
+runs (LOS B3, Huber) the robust loss on 3-anchor epochs raised their mean error from 2.9 m to
+3.7 m (a few epochs jumping 20 m to the mirror intersection), against 0.345 → 0.339 m on the
+4-anchor epochs."""
 
 
 @dataclass(frozen=True)
@@ -204,12 +208,26 @@ def planar_refine(
     xy_bounds: np.ndarray | None,
     objective: PlanarObjective,
 ) -> np.ndarray:
-    """Positions (M, 3) [m] at z = ``tag_height`` minimising ``objective`` from ``initial`` (see the module)."""
+    """Positions (M, 3) [m] at z = ``tag_height`` minimising ``objective`` from ``initial`` (see the module).
+
+    A robust loss acts only on problems with at least ``MIN_TO_REJECT`` (4) usable ranges, as the
+    rejection does; problems with 3 get plain least squares (see ``MIN_TO_REJECT``'s note below).
+    """
+    ranges, initial = np.asarray(ranges, float), np.asarray(initial, float)
     if objective.reject:
         positions, _ = planar_reject(anchor_positions, ranges, tag_height, initial, xy_bounds,
                                      threshold=objective.threshold, significance=objective.significance,
                                      f_scale=objective.f_scale)
         return positions
-    positions, _ = planar_least_squares(anchor_positions, ranges, tag_height, initial, xy_bounds,
-                                        loss=objective.loss, f_scale=objective.f_scale)
+    if objective.loss == "linear":
+        return planar_least_squares(anchor_positions, ranges, tag_height, initial, xy_bounds)[0]
+    # One redundant range cannot tell an outlier from the geometry: any robust loss then prefers
+    # fitting two of the three ranges exactly, at one of their two circle intersections (on the
+    # DW1000 runs often the mirror image, metres off), over the least-squares compromise.
+    robust = np.count_nonzero(~np.isnan(ranges), axis=1) >= MIN_TO_REJECT
+    positions = np.empty((ranges.shape[0], 3))
+    for rows, loss in ((robust, objective.loss), (~robust, "linear")):
+        if rows.any():
+            positions[rows], _ = planar_least_squares(anchor_positions, ranges[rows], tag_height, initial[rows], xy_bounds,
+                                                      loss=loss, f_scale=objective.f_scale)
     return positions

@@ -158,6 +158,16 @@ def _count(flags) -> dict[str, int]:
     return {"compatible": int(sum(values)), "compared": len(values)}
 
 
+def _planar_refinement(setup: SolverSetup) -> str:
+    """How the planar refinement is named in the notes."""
+    objective = setup.planar_objective
+    if objective.reject:
+        return f"planar least squares after residual rejection (Huber scoring, f_scale {objective.f_scale:g} m)"
+    if objective.loss != "linear":
+        return f"planar least squares under its {objective.loss} loss (f_scale {objective.f_scale:g} m)"
+    return "planar least squares"
+
+
 def solver_setup(experiment: Experiment) -> SolverSetup:
     """The solve shared by the measured and the simulated side."""
     return SolverSetup(
@@ -200,7 +210,7 @@ def validate(experiment: Experiment | str | Path, *, drop_invalid: bool = False)
     if experiment.planar:
         notes.append(
             f"planar: the tag height is fixed at {experiment.tag_height} m; positions are solved over x, y "
-            f"(start from {experiment.solver}, then planar least squares) and errors are horizontal"
+            f"(start from {experiment.solver}, then {_planar_refinement(setup)}) and errors are horizontal"
         )
     static = validate_static(experiment, setup, drop_invalid=drop_invalid) if experiment.static is not None else None
     dynamic = validate_dynamic(experiment, setup, drop_invalid=drop_invalid) if experiment.dynamic is not None else None
