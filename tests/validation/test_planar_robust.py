@@ -6,8 +6,7 @@ import pytest
 import validation_synthetic as synthetic
 from scipy.optimize import least_squares
 
-from anchorplan.positioning import locate
-from anchorplan.positioning._robust import loss_terms
+from anchorplan.positioning import locate, loss_terms
 from anchorplan.validation import planar_least_squares, validate
 from anchorplan.validation._planar_robust import (
     PlanarObjective,
@@ -66,7 +65,7 @@ def test_planar_solve_matches_scipy_least_squares_per_loss(loss):
     ranges, start = problems(SPREAD, tags, seed=22)
     positions, converged = planar_least_squares(SPREAD, ranges, HEIGHT, start, loss=loss, f_scale=0.2)
     assert np.all(positions[:, 2] == HEIGHT)
-    # Plain least squares keeps its Gauss–Newton matrix (its results are bundled): on metres of
+    # Plain least squares keeps its Gauss–Newton matrix (its numbers are published): on metres of
     # outlier residual it converges linearly and a few problems run out of iterations.
     assert converged.mean() >= (0.9 if loss == "linear" else 1.0)
     for i in np.flatnonzero(converged):

@@ -11,6 +11,7 @@ from anchorplan.positioning._locate import locate
 from anchorplan.positioning._multistart import MULTISTART_FLATNESS, mirror_multistart
 from anchorplan.positioning._registry import SOLVERS, resolve_solver
 from anchorplan.positioning._result import LocateResult
+from anchorplan.positioning._robust import loss_terms
 from anchorplan.positioning._start import anchor_flatness, anchors_are_coplanar, initial_positions
 
 __all__ = [
@@ -21,6 +22,7 @@ __all__ = [
     "anchors_are_coplanar",
     "initial_positions",
     "locate",
+    "loss_terms",
     "mirror_multistart",
     "range_cost",
     "resolve_solver",

@@ -11,20 +11,23 @@ The cost is that of ``scipy.optimize.least_squares(loss=..., f_scale=C)`` (times
 
     F(x, y) = Σ_k C² ρ(e_k² / C²),    e_k = ‖p − a_k‖ − r_k,  p = (x, y, tag height)   [m²]
 
-with the positioning solvers' losses (``positioning._robust.loss_terms``; ``"linear"``:
-ρ(z) = z, the plain ``Σ e_k²``). Robust losses are solved by iteratively reweighted least
-squares inside the same iteration: with ``w_k = ρ'(e_k²/C²)`` re-evaluated at every accepted
-point, the step solves ``(N + λ diag N) s = −g`` with ``N = Σ w_k J_k J_kᵀ`` and
-``g = Σ w_k e_k J_k`` (the exact gradient of ½F, so the fixed point is the robust minimum;
-N stays positive definite where the exact Hessian of a redescending loss is not), and a
-step is kept only if it lowers F.
+with the positioning solvers' losses (``positioning._robust.loss_terms``, one implementation
+with the lane kernel's; ``"linear"``: ρ(z) = z, the plain ``Σ e_k²``). Plain least squares on
+complete problems keeps the Gauss–Newton matrix ``JᵀJ`` (its numbers are published in
+``docs/validation.md`` and must not move). A robust
+loss, or a NaN-masked anchor, takes the Newton step on the exact Hessian of ½F, whose weights
+``w_k = ρ'(e_k²/C²)`` are re-evaluated at every point: gradient ``g = Σ w_k e_k J_k``, so the
+fixed point is the robust minimum, and where that Hessian is not positive definite the IRLS
+matrix ``Σ w_k J_k J_kᵀ`` (see ``_weighted_parts``). Either way Marquardt's scaled damping and
+the rule "keep a step only if it lowers F" are those of the plain solve.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from anchorplan.positioning._robust import F_SCALE, loss_terms
+from anchorplan.positioning import loss_terms
+from anchorplan.positioning._robust import F_SCALE
 
 MAX_ITERATIONS = 100
 XTOL = 1e-10
@@ -123,8 +126,8 @@ def planar_least_squares(
         xy = np.clip(xy, xy_bounds[0], xy_bounds[1])
     height_offset = tag_height - anchors[:, 2]
     usable = ~np.isnan(r)
-    # Plain least squares on complete problems keeps its own expressions (its results are
-    # bundled); a loss or a mask goes through the weighted ones.
+    # Plain least squares on complete problems keeps its own expressions, bit for bit (its
+    # numbers are published); a loss or a mask goes through the weighted ones.
     if loss == "linear" and usable.all():
         def parts(point):
             return _cost_parts(point, anchors, height_offset, r)
