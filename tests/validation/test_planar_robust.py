@@ -166,7 +166,7 @@ def test_planar_reject_threshold_option():
     rng = np.random.default_rng(33)
     tags = np.column_stack([rng.uniform(1, 19, 50), rng.uniform(1, 9, 50), np.full(50, HEIGHT)])
     ranges, start = problems(SPREAD, tags, seed=34, outlier_share=0.0)
-    # |t| of Gaussian residuals is rarely beyond 0.5 below: a tiny threshold drops one anchor per round.
+    # A tiny threshold drops an anchor every round, down to the 3 a planar solve keeps; a huge one none.
     _, kept = planar_reject(SPREAD, ranges, HEIGHT, start, threshold=1e-9)
     assert np.all(kept.sum(axis=1) == 3)
     _, kept = planar_reject(SPREAD, ranges, HEIGHT, start, threshold=1e9)
