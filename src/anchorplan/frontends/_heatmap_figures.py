@@ -19,9 +19,8 @@ import numpy as np
 
 from anchorplan.analysis import heatmap_grid, heatmaps
 from anchorplan.analysis._heatmaps import COUNT_COLUMNS, HeatMap
+from anchorplan.frontends._png import DPI, save_png  # noqa: F401  (DPI: its historical home)
 from anchorplan.pipeline._result import DesignResult
-
-DPI = 150
 
 #: Colour of a location where no tag height was localized (a black zone).
 FAILED_COLOUR = "black"
@@ -375,17 +374,12 @@ def write_heatmaps(result: DesignResult, folder: str | Path, figures: bool = Tru
             anchors = result.anchors_of(str(row["arrangement"]), int(row["n_anchors"]), str(row["device"]),
                                         int(row["repeats"]))
             title = configuration_title(result, heatmap, best.combination)
-            drawn[key] = _save(figure.draw(heatmap, anchors, title, limits[heatmap.quantity]), path)
+            drawn[key] = save_png(figure.draw(heatmap, anchors, title, limits[heatmap.quantity]), path)
         written.append(path)
     title = (f"{result.scenario.name}: plan, recommended anchors ({best.arrangement}, N = {best.n_anchors}, "
              f"{best.device})")
     fig = plot_site_plan(plan, candidate_places(result.scenario), np.asarray(best.anchor_positions), result.tag_positions,
                          title)
-    written.append(_save(fig, folder / "site_plan.png"))
+    written.append(save_png(fig, folder / "site_plan.png"))
     return written
-
-
-def _save(fig: Any, path: Path) -> Path:
-    fig.savefig(path, dpi=DPI)
-    return path
 

@@ -2,19 +2,25 @@
 
 Each function takes a :class:`~anchorplan.DesignResult` and returns a ``matplotlib`` Figure;
 :func:`save_design_figures` writes them all as PNG.
+
+Every figure is laid out once, by hand: axes at fixed positions in inches, with margins sized
+for their tick labels, axis labels and titles (as the comparison and heat-map figures are), so
+the figure is drawn once when it is saved. ``tight_layout`` and a tight bounding box each laid
+the text out once more (three passes in all, text being ≈ 40 % of the drawing).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any, Sequence
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
 
 from anchorplan.analysis import (  # noqa: E402
     coverage_curves,
@@ -28,6 +34,36 @@ from anchorplan.frontends._png import DPI, save_png  # noqa: E402,F401  (DPI: it
 from anchorplan.pipeline._result import DesignResult, threshold_label  # noqa: E402
 
 
+def _place(fig: Figure, ax: Any, left: float, bottom: float, width: float, height: float) -> None:
+    """Put ``ax`` at (``left``, ``bottom``) with size (``width``, ``height``), all in inches from the
+    figure's lower left corner (the figure keeps its size)."""
+    inches_x, inches_y = fig.get_size_inches()
+    ax.set_position((left / inches_x, bottom / inches_y, width / inches_x, height / inches_y))
+
+
+def _axes_row(fig: Figure, n: int, left: float, bottom: float, width: float, height: float, gap: float,
+              shared: bool = False) -> list[Any]:
+    """``n`` axes side by side, each ``width`` × ``height`` inches, ``gap`` inches apart, the first at
+    (``left``, ``bottom``) inches; ``shared``: every axes shares the first one's x and y axis."""
+    axes: list[Any] = []
+    for i in range(n):
+        first = axes[0] if shared and axes else None
+        ax = fig.add_axes((0, 0, 1, 1), sharex=first, sharey=first)
+        _place(fig, ax, left + i * (width + gap), bottom, width, height)
+        axes.append(ax)
+    return axes
+
+
+def _legend_width(fig: Figure, legend: Any) -> float:
+    """Width [in] of a legend as it will be drawn (laid out once, at the PNG resolution)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    if fig.get_dpi() != DPI:
+        fig.set_dpi(DPI)
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    return legend.get_window_extent(canvas.get_renderer()).width / DPI
+
+
 def cdf_thresholds(result: DesignResult) -> list[float]:
     """The thresholds [m] the run reported F at, ascending."""
     return reported_thresholds(result.scenario.target)
@@ -38,11 +74,17 @@ def plot_ecdf_curves(result: DesignResult) -> Figure:
     (numbers: :func:`anchorplan.analysis.ecdf_curves`)."""
     table = result.combinations
     devices = list(dict.fromkeys(table["device"]))
-    fig, axes = plt.subplots(1, len(devices), figsize=(5.5 * len(devices), 4.2), squeeze=False, sharex=True, sharey=True)
+    # inches: panels 5.0 × 3.0 with 0.25 between them (the inner y tick labels hidden), left the
+    # y label and tick labels, below the x label, above a panel title and the figure title
+    left, bottom, width, height, gap, top = 0.75, 0.55, 5.0, 3.0, 0.25, 0.85
+    fig = Figure(figsize=(left + len(devices) * (width + gap), bottom + height + top), dpi=DPI)
+    axes = [_axes_row(fig, len(devices), left, bottom, width, height, gap, shared=True)]
+    for ax in axes[0][1:]:
+        ax.tick_params(labelleft=False)
     others = varying_columns(table, ["arrangement", "solver", "repeats", "fusion"])
     labels = variant_label(table, others)
     counts = sorted(table["n_anchors"].unique())
-    colours = plt.cm.viridis(np.linspace(0, 0.9, len(counts)))
+    colours = matplotlib.colormaps["viridis"](np.linspace(0, 0.9, len(counts)))
     styles = ["-", "--", ":", "-."]
     variants = list(dict.fromkeys(labels))
     curves = ecdf_curves(result.errors)
@@ -65,9 +107,15 @@ def plot_ecdf_curves(result: DesignResult) -> Figure:
         ax.set_xlim(left=0)
     axes[0][0].set_ylabel("F(ε) [-]")
     handles, names = axes[0][-1].get_legend_handles_labels()
-    fig.legend(handles[: min(len(handles), 24)], names[:24], loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7)
-    fig.suptitle(f"{result.scenario.name}: empirical CDF of the localization error")
-    fig.tight_layout()
+    # the legend right of the panels, anchored in inches; the figure is widened to hold it
+    right = left + len(devices) * (width + gap) - gap + 0.15
+    legend = fig.legend(handles[: min(len(handles), 24)], names[:24], loc="center left", fontsize=7,
+                        bbox_to_anchor=(right, bottom + height / 2), bbox_transform=fig.dpi_scale_trans)
+    fig.set_size_inches(right + _legend_width(fig, legend) + 0.1, fig.get_figheight())
+    for i, ax in enumerate(axes[0]):
+        _place(fig, ax, left + i * (width + gap), bottom, width, height)
+    fig.suptitle(f"{result.scenario.name}: empirical CDF of the localization error", y=1 - 0.12 / fig.get_figheight(),
+                 va="top")
     return fig
 
 
@@ -77,7 +125,9 @@ def plot_coverage_vs_anchors(result: DesignResult, threshold: float | None = Non
     threshold = result.scenario.target.error_thresholds[0] if threshold is None else threshold
     table = result.combinations
     curves = coverage_curves(table, threshold)
-    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    fig = Figure(figsize=(6.5, 4.2), dpi=DPI)
+    ax = fig.add_axes((0, 0, 1, 1))
+    _place(fig, ax, 0.75, 0.55, 6.5 - 0.75 - 0.15, 4.2 - 0.55 - 0.35)  # inches: tick and axis labels, title
     groups = list(curves.groupby("variant", sort=False))
     for i, (name, part) in enumerate(groups):
         offset = (i - 0.5 * (len(groups) - 1)) * 0.06
@@ -96,7 +146,6 @@ def plot_coverage_vs_anchors(result: DesignResult, threshold: float | None = Non
     ax.set_xticks(sorted(table["n_anchors"].unique()))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
     return fig
 
 
@@ -142,14 +191,17 @@ def plot_layouts(result: DesignResult, arrangement: str, layouts: dict[int, np.n
     height = high[2] - low[2]
     length_x, length_y = high[0] - low[0], high[1] - low[1]
     perimeter = 2 * (length_x + length_y)
-    fig, (walls, top) = plt.subplots(
-        1, 2, figsize=(12, 1.0 + 0.55 * len(counts) * max(1.0, height / 3.0)),
-        gridspec_kw={"width_ratios": [3.2, 1]},
-    )
+    # inches: left of the strips their "N = n" labels, right of them "+k off walls", then the
+    # top view's y label and tick labels; below the x labels, above the titles
+    inches = (12.0, 1.0 + 0.55 * len(counts) * max(1.0, height / 3.0))
+    fig = Figure(figsize=inches, dpi=DPI)
+    walls, top = fig.add_axes((0, 0, 1, 1)), fig.add_axes((0, 0, 1, 1))
+    _place(fig, walls, 0.65, 0.55, 7.7, inches[1] - 1.05)
+    _place(fig, top, 9.45, 0.55, 2.35, inches[1] - 1.05)
     gap = 0.35 * height
     for row, n in enumerate(counts):
         base = (len(counts) - 1 - row) * (height + gap)
-        walls.add_patch(plt.Rectangle((0, base), perimeter, height, facecolor="0.95", edgecolor="0.6", linewidth=0.6))
+        walls.add_patch(Rectangle((0, base), perimeter, height, facecolor="0.95", edgecolor="0.6", linewidth=0.6))
         anchors = layouts[n]
         s = _perimeter_coordinate(anchors, low, high)
         on_wall = np.isfinite(s)
@@ -171,7 +223,7 @@ def plot_layouts(result: DesignResult, arrangement: str, layouts: dict[int, np.n
     walls.set_yticks([])
     walls.set_xlabel("distance along the walls [m] (unrolled; height within each strip 0 … %g m)" % height)
     largest = layouts[counts[-1]]
-    top.add_patch(plt.Rectangle((low[0], low[1]), length_x, length_y, fill=False, edgecolor="0.4"))
+    top.add_patch(Rectangle((low[0], low[1]), length_x, length_y, fill=False, edgecolor="0.4"))
     top.scatter(result.tag_positions[:, 0], result.tag_positions[:, 1], s=3, color="tab:blue", alpha=0.3, label="tag points")
     top.scatter(largest[:, 0], largest[:, 1], s=22, color="tab:red", label="anchors", zorder=3)
     for k, p in enumerate(largest):
@@ -180,8 +232,7 @@ def plot_layouts(result: DesignResult, arrangement: str, layouts: dict[int, np.n
     top.set_xlabel("x [m]")
     top.set_ylabel("y [m]")
     top.set_title(f"top view, N = {counts[-1]}", fontsize=9)
-    fig.suptitle(f"{result.scenario.name}: arrangement '{arrangement}'")
-    fig.tight_layout()
+    fig.suptitle(f"{result.scenario.name}: arrangement '{arrangement}'", y=1 - 0.1 / inches[1], va="top")
     return fig
 
 
@@ -191,9 +242,7 @@ def save_design_figures(result: DesignResult, folder: str | Path) -> list[Path]:
     written = []
 
     def save(fig: Figure, name: str) -> None:
-        path = save_png(fig, folder / name, tight=True)
-        plt.close(fig)
-        written.append(path)
+        written.append(save_png(fig, folder / name))
 
     save(plot_ecdf_curves(result), "ecdf_curves.png")
     for threshold in result.scenario.target.error_thresholds:
@@ -216,7 +265,9 @@ def plot_screen_against_simulation(result: DesignResult) -> Figure:
     threshold = result.scenario.target.error_thresholds[0]
     label = threshold_label(threshold)
     groups = list(table.groupby(["device", "repeats"], sort=False))
-    fig, axes = plt.subplots(1, len(groups) + 1, figsize=(4.2 * (len(groups) + 1), 3.6), squeeze=False)
+    # inches: each panel 3.45 × 2.6 with its own y label and tick labels left of it, titles above
+    fig = Figure(figsize=(4.2 * (len(groups) + 1) + 0.15, 3.6), dpi=DPI)
+    axes = [_axes_row(fig, len(groups) + 1, 0.75, 0.5, 3.45, 2.6, 0.75)]
     for ax, ((device, repeats), part) in zip(axes[0], groups):
         for column, marker, name in ((f"predicted_F_{label}", "o", "screen"), (f"F_{label}", "s", "Monte-Carlo")):
             ax.scatter(part["n_anchors"] + (0.12 if marker == "s" else -0.12), 100 * part[column], s=14,
@@ -237,6 +288,5 @@ def plot_screen_against_simulation(result: DesignResult) -> Figure:
     ax.set_xlabel(f"screened F({threshold:g} m) [%]")
     ax.set_ylabel(f"simulated F({threshold:g} m) [%]")
     ax.set_title(f"all finalists; Spearman ρ of mean error {rho:.2f}", fontsize=9)
-    fig.suptitle(f"{result.scenario.name}: placement search, screen against Monte-Carlo")
-    fig.tight_layout()
+    fig.suptitle(f"{result.scenario.name}: placement search, screen against Monte-Carlo", y=1 - 0.08 / 3.6, va="top")
     return fig
