@@ -131,7 +131,10 @@ def _serve(requests: int, answers: int, modules: Sequence[str]) -> None:
         with long_lived_imports():
             for name in modules:
                 importlib.import_module(name)
-        gc.freeze()  # a short-lived process: nothing it holds now needs collecting
+        # a short-lived process: nothing it holds now needs collecting, and the figures it draws
+        # live until written (see results._quiet_on_ctrl_c)
+        gc.freeze()
+        gc.disable()
         with os.fdopen(requests, "rb") as pipe:
             header = pipe.read(8)
             if len(header) < 8:  # the command ended without writing: nothing to do

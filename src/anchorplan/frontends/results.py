@@ -231,7 +231,11 @@ def _quiet_on_ctrl_c(task: Callable[[], object]) -> None:
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    gc.freeze()  # what the parent made is left out of this short-lived child's collections
+    # a short-lived child: the cyclic collector would scan matplotlib's artists (reference
+    # cycles, all alive until the figure is written) again and again and free nothing worth
+    # having (≈ 0.1 s of CPU per group of figures); the process ends after the task
+    gc.freeze()
+    gc.disable()
     task()
 
 
