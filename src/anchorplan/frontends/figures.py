@@ -54,14 +54,36 @@ def _axes_row(fig: Figure, n: int, left: float, bottom: float, width: float, hei
     return axes
 
 
-def _legend_width(fig: Figure, legend: Any) -> float:
-    """Width [in] of a legend as it will be drawn (laid out once, at the PNG resolution)."""
+def _renderer(fig: Figure) -> Any:
+    """The Agg renderer ``fig`` is drawn with at the PNG resolution (the one :func:`save_png` uses)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     if fig.get_dpi() != DPI:
         fig.set_dpi(DPI)
     canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
-    return legend.get_window_extent(canvas.get_renderer()).width / DPI
+    return canvas.get_renderer()
+
+
+def _fit_width(fig: Figure, texts: Sequence[Any], margin: float = 0.05) -> None:
+    """Widen ``fig`` so that each of ``texts`` (titles, centred on the figure or on an axes) lies
+    ``margin`` inches inside it; everything moves right by half the added width, so what was
+    centred stays centred. Each text is laid out once (a long scenario name, say)."""
+    renderer = _renderer(fig)
+    width, height = fig.get_size_inches()
+    over = 0.0
+    for text in texts:
+        box = text.get_window_extent(renderer)
+        over = max(over, margin - box.x0 / DPI, box.x1 / DPI - (width - margin))
+    if over <= 0:
+        return
+    shift = over  # the same on both sides
+    placed = [(ax, ax.get_position(original=True)) for ax in fig.axes]
+    fig.set_size_inches(width + 2 * shift, height)
+    for ax, box in placed:
+        _place(fig, ax, box.x0 * width + shift, box.y0 * height, box.width * width, box.height * height)
+    for legend in fig.legends:  # anchored in inches (see plot_ecdf_curves)
+        anchor = legend.get_bbox_to_anchor().transformed(fig.dpi_scale_trans.inverted())
+        legend.set_bbox_to_anchor((anchor.x0 + shift, anchor.y0), transform=fig.dpi_scale_trans)
 
 
 def cdf_thresholds(result: DesignResult) -> list[float]:
@@ -111,11 +133,12 @@ def plot_ecdf_curves(result: DesignResult) -> Figure:
     right = left + len(devices) * (width + gap) - gap + 0.15
     legend = fig.legend(handles[: min(len(handles), 24)], names[:24], loc="center left", fontsize=7,
                         bbox_to_anchor=(right, bottom + height / 2), bbox_transform=fig.dpi_scale_trans)
-    fig.set_size_inches(right + _legend_width(fig, legend) + 0.1, fig.get_figheight())
+    fig.set_size_inches(right + legend.get_window_extent(_renderer(fig)).width / DPI + 0.1, fig.get_figheight())
     for i, ax in enumerate(axes[0]):
         _place(fig, ax, left + i * (width + gap), bottom, width, height)
-    fig.suptitle(f"{result.scenario.name}: empirical CDF of the localization error", y=1 - 0.12 / fig.get_figheight(),
-                 va="top")
+    title = fig.suptitle(f"{result.scenario.name}: empirical CDF of the localization error",
+                         y=1 - 0.12 / fig.get_figheight(), va="top")
+    _fit_width(fig, [title])
     return fig
 
 
@@ -140,12 +163,13 @@ def plot_coverage_vs_anchors(result: DesignResult, threshold: float | None = Non
             markeredgecolor="black", linestyle="none", label="recommended", zorder=5)
     ax.set_xlabel("number of anchors N [-]")
     ax.set_ylabel(f"F({threshold:g} m) [%]")
-    ax.set_title(f"{result.scenario.name}: share of tag points within {threshold:g} m "
-                 f"({100 * result.scenario.target.confidence:g} % limits)")
+    title = ax.set_title(f"{result.scenario.name}: share of tag points within {threshold:g} m "
+                         f"({100 * result.scenario.target.confidence:g} % limits)")
     ax.set_ylim(-2, 102)
     ax.set_xticks(sorted(table["n_anchors"].unique()))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="lower right")
+    _fit_width(fig, [title])
     return fig
 
 
@@ -232,7 +256,8 @@ def plot_layouts(result: DesignResult, arrangement: str, layouts: dict[int, np.n
     top.set_xlabel("x [m]")
     top.set_ylabel("y [m]")
     top.set_title(f"top view, N = {counts[-1]}", fontsize=9)
-    fig.suptitle(f"{result.scenario.name}: arrangement '{arrangement}'", y=1 - 0.1 / inches[1], va="top")
+    title = fig.suptitle(f"{result.scenario.name}: arrangement '{arrangement}'", y=1 - 0.1 / inches[1], va="top")
+    _fit_width(fig, [title])
     return fig
 
 
@@ -288,5 +313,7 @@ def plot_screen_against_simulation(result: DesignResult) -> Figure:
     ax.set_xlabel(f"screened F({threshold:g} m) [%]")
     ax.set_ylabel(f"simulated F({threshold:g} m) [%]")
     ax.set_title(f"all finalists; Spearman ρ of mean error {rho:.2f}", fontsize=9)
-    fig.suptitle(f"{result.scenario.name}: placement search, screen against Monte-Carlo", y=1 - 0.08 / 3.6, va="top")
+    title = fig.suptitle(f"{result.scenario.name}: placement search, screen against Monte-Carlo", y=1 - 0.08 / 3.6,
+                         va="top")
+    _fit_width(fig, [title])
     return fig
