@@ -189,8 +189,16 @@ BREAKDOWN = textwrap.dedent(
         mark("imports (pandas, numba, pydantic, anchorplan)")
         wrap("anchorplan.pipeline._design", "_check_solver_options", "scenario read and checked", "numba cache loaded (first kernel call)")
         wrap("anchorplan.pipeline._design", "assemble_result", "planned and simulated", "results assembled")
-        wrap("anchorplan.frontends.results", "run_side_by_side", "tables written (CSV, Parquet, YAML, JSON)",
-             "comparisons, figures, report written")
+        results = importlib.import_module("anchorplan.frontends.results")
+        side_by_side = results.side_by_side
+        @contextlib.contextmanager
+        def marked_side_by_side(tasks):
+            with side_by_side(tasks):
+                mark("writers started (comparisons, heat maps, figures)")
+                yield
+                mark("tables and report written (this process)")
+            mark("writers waited for")
+        results.side_by_side = marked_side_by_side
     command.long_lived_imports = marked_imports
     try:
         cli.main()

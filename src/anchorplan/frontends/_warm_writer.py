@@ -9,7 +9,8 @@ when the ``design`` command starts: it imports the writers on the idle core whil
 command itself imports and simulates, then waits. :func:`~anchorplan.frontends.results.run_side_by_side`
 hands it the writing tasks (pickled: :class:`~anchorplan.frontends.results.WriterTask`, a
 module and a function name each); it runs them side by side (forking from its warm state) and
-answers one byte.
+answers one byte. :func:`~anchorplan.frontends.results.side_by_side` hands them over first and
+waits last, so the command writes its tables and the report meanwhile.
 
 The process ignores Ctrl-C (the command answers it, and stops the writer first); it ends
 when its pipe closes (the command finished or died), and a SIGTERM stops it and every
@@ -57,7 +58,7 @@ class WarmWriter:
         os.close(answers)
 
     def run(self, tasks: list[Callable[[], object]]) -> bool:
-        """Run ``tasks`` in the writer, side by side, and wait for them.
+        """Run ``tasks`` in the writer, side by side, and wait for them (:meth:`start`, :meth:`wait`).
 
         Returns
         -------
@@ -69,6 +70,20 @@ class WarmWriter:
         ------
         RuntimeError
             A task failed in the writer (its traceback is on stderr).
+        """
+        if not self.start(tasks):
+            return False
+        self.wait()
+        return True
+
+    def start(self, tasks: list[Callable[[], object]]) -> bool:
+        """Hand ``tasks`` to the writer, which starts them side by side; returns at once.
+
+        Returns
+        -------
+        bool
+            False if the tasks cannot be pickled or the writer is gone (it is stopped, nothing
+            runs there): run them here instead. True: call :meth:`wait` (or :meth:`stop`).
         """
         try:
             payload = pickle.dumps(tasks, protocol=pickle.HIGHEST_PROTOCOL)
@@ -84,6 +99,16 @@ class WarmWriter:
         except BaseException:
             self.stop()
             raise
+        return True
+
+    def wait(self) -> None:
+        """Wait for the tasks handed over by :meth:`start`.
+
+        Raises
+        ------
+        RuntimeError
+            A task failed in the writer (its traceback is on stderr).
+        """
         try:
             with os.fdopen(self._take("_answers"), "rb") as pipe:
                 answer = pipe.read(1)
@@ -95,7 +120,6 @@ class WarmWriter:
         os.waitpid(self.pid, 0)
         if answer != _OK:
             raise RuntimeError("writing figures failed in a worker process")
-        return True
 
     def stop(self) -> None:
         """Stop the writer and every writer it started; wait for it."""

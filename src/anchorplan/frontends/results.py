@@ -258,16 +258,20 @@ class WriterTask:
         return getattr(importlib.import_module(self.module), self.function)(*self.args, **self.kwargs)
 
 
-def run_side_by_side(tasks: list[Callable[[], object]]) -> None:
-    """Run independent file-writing tasks side by side (forked processes) where the platform can fork.
+@contextlib.contextmanager
+def side_by_side(tasks: list[Callable[[], object]]) -> Iterator[None]:
+    """Run independent file-writing tasks in other processes while the block runs here; wait at its end.
 
-    Rendering figures and the report is most of the time a design run spends after simulating;
-    the tasks only write files into the staging folder, so a forked child needs nothing sent back.
-    A failing child fails the whole write (and so leaves the old results folder in place).
-    Inside a daemonic process (a ``multiprocessing.Pool`` worker, where a user may save results
-    from a parallel sweep) no child may be started, so the tasks run one after another there.
-    Where the command started a warm writer (:mod:`anchorplan.frontends._warm_writer`, matplotlib
-    already imported) and the tasks pickle, they run there instead.
+    Rendering figures is most of the time a design run spends after simulating; the tasks only
+    write files into the staging folder, so a forked child needs nothing sent back, and the
+    command writes its own files (the tables, the report) meanwhile. A failing task fails the
+    whole write (and so leaves the old results folder in place); an error or Ctrl-C in the
+    block stops every task first (the staging folder is deleted next). Where the command
+    started a warm writer (:mod:`anchorplan.frontends._warm_writer`, matplotlib already
+    imported) and the tasks pickle, they run there; else each in a process forked from this
+    one. Where the platform cannot fork, or inside a daemonic process (a
+    ``multiprocessing.Pool`` worker, where a user may save results from a parallel sweep, and
+    no child may be started), the tasks run here, one after another, before the block.
     """
     import multiprocessing
 
@@ -275,19 +279,26 @@ def run_side_by_side(tasks: list[Callable[[], object]]) -> None:
 
     warm = take_warm_writer()
     if warm is not None:
-        if len(tasks) >= 2 and warm.run(tasks):
+        if tasks and warm.start(tasks):
+            try:
+                yield
+            except BaseException:
+                warm.stop()
+                raise
+            warm.wait()
             return
-        warm.stop()  # no-op if run() already stopped it
-    if len(tasks) < 2 or not can_fork_writers():
+        warm.stop()  # no-op if start() already stopped it
+    if not tasks or not can_fork_writers():
         for task in tasks:
             task()
+        yield
         return
     context = multiprocessing.get_context("fork")
-    children = [context.Process(target=_quiet_on_ctrl_c, args=(task,)) for task in tasks[1:]]
+    children = [context.Process(target=_quiet_on_ctrl_c, args=(task,)) for task in tasks]
     for child in children:
         child.start()
     try:
-        tasks[0]()
+        yield
         for child in children:
             child.join()
     except BaseException:
@@ -301,6 +312,14 @@ def run_side_by_side(tasks: list[Callable[[], object]]) -> None:
     failed = [child.exitcode for child in children if child.exitcode != 0]
     if failed:
         raise RuntimeError(f"writing figures failed in a worker process (exit code {failed[0]})")
+
+
+def run_side_by_side(tasks: list[Callable[[], object]]) -> None:
+    """Run ``tasks`` side by side and wait for them: the first here, the others as
+    :func:`side_by_side` runs them (in the warm writer, or forked)."""
+    if tasks:
+        with side_by_side(tasks[1:]):
+            tasks[0]()
 
 
 @register_results_writer
@@ -329,26 +348,29 @@ def write_results(result: DesignResult, folder: str | Path, figures: bool = True
     """
 
     def fill(staging: Path) -> None:
-        resolved = result.scenario.model_dump(mode="json")
-        resolved["seed"] = result.seed
-        (staging / "scenario.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False, allow_unicode=True))
-        # NaN (every tag of a combination failed) is written as null: summary.json stays valid JSON
-        (staging / "summary.json").write_text(json.dumps(plain(result.summary()), indent=2, allow_nan=False))
-        result.combinations.to_csv(staging / "combinations.csv", index=False)
-        result.errors.to_parquet(staging / "errors.parquet", index=False)
-        layouts_table(result).to_csv(staging / "layouts.csv", index=False)
-        if result.placement_search is not None:
-            result.placement_search.to_csv(staging / "placement_search.csv", index=False)
         # named, not imported: a warm writer (matplotlib imported there) runs them, and this
-        # process never imports matplotlib; a run without figures never loads it anywhere
+        # process never imports matplotlib; a run without figures never loads it anywhere.
+        # They need the result only, so they start first and draw while the tables are written.
         tasks = [WriterTask("anchorplan.frontends.comparisons", "write_comparisons", (result, staging), {"figures": figures}),
                  WriterTask("anchorplan.frontends._heatmap_figures", "write_heatmaps", (result, staging), {"figures": figures})]
         if figures:
             tasks.append(WriterTask("anchorplan.frontends.figures", "save_design_figures", (result, staging)))
-        if report:
-            # built from the files written above only, so it can run beside the figures
-            tasks.append(WriterTask("anchorplan.frontends.report", "write_report", (staging,)))
-        run_side_by_side(tasks)
+        with side_by_side(tasks):
+            resolved = result.scenario.model_dump(mode="json")
+            resolved["seed"] = result.seed
+            (staging / "scenario.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False, allow_unicode=True))
+            # NaN (every tag of a combination failed) is written as null: summary.json stays valid JSON
+            (staging / "summary.json").write_text(json.dumps(plain(result.summary()), indent=2, allow_nan=False))
+            result.combinations.to_csv(staging / "combinations.csv", index=False)
+            result.errors.to_parquet(staging / "errors.parquet", index=False)
+            layouts_table(result).to_csv(staging / "layouts.csv", index=False)
+            if result.placement_search is not None:
+                result.placement_search.to_csv(staging / "placement_search.csv", index=False)
+            if report:
+                # built from the files just written only (so ``anchorplan report`` rebuilds the same file)
+                from anchorplan.frontends.report import write_report
+
+                write_report(staging)
         if extra is not None:
             extra(result, staging)
 
