@@ -220,8 +220,8 @@ def plot_layouts(result: DesignResult, arrangement: str, layouts: dict[int, np.n
     inches = (12.0, 1.0 + 0.55 * len(counts) * max(1.0, height / 3.0))
     fig = Figure(figsize=inches, dpi=DPI)
     walls, top = fig.add_axes((0, 0, 1, 1)), fig.add_axes((0, 0, 1, 1))
-    _place(fig, walls, 0.65, 0.55, 7.7, inches[1] - 1.05)
-    _place(fig, top, 9.45, 0.55, 2.35, inches[1] - 1.05)
+    _place(fig, walls, 0.65, 0.55, 7.5, inches[1] - 1.05)
+    _place(fig, top, 9.6, 0.55, 2.25, inches[1] - 1.05)
     gap = 0.35 * height
     for row, n in enumerate(counts):
         base = (len(counts) - 1 - row) * (height + gap)
