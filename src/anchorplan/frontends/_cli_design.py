@@ -102,10 +102,11 @@ def design(
         _design(scenario, out, seed, solver, figures, report, resume, executor, workers, scheduler)
 
 
-#: What a warm writer imports: everything the figure, table and report writers need.
+#: What a warm writer imports: everything the figure and comparison writers need (the command
+#: writes the report itself, beside them: results.side_by_side).
 WRITER_MODULES = ("anchorplan.frontends.results", "anchorplan.frontends.comparisons",
                   "anchorplan.frontends._comparison_figures", "anchorplan.frontends.figures",
-                  "anchorplan.frontends._heatmap_figures", "anchorplan.frontends.report")
+                  "anchorplan.frontends._heatmap_figures")
 
 
 def _design(scenario: Optional[str], out: Optional[Path], seed: Optional[int], solver: Optional[list[str]],
