@@ -68,9 +68,11 @@ def fit_condition_devices(folders: dict[str, Path], condition_of: dict[str, str]
     return devices
 
 
-def validate_with(folder: Path, device_file: Path | None, solver: str, target: Path) -> dict:
-    """Validate the run in ``folder`` with another device / solver; returns the summary numbers."""
+def validate_with(folder: Path, device_file: Path | None, solver: str, target: Path, runs: int = 1) -> dict:
+    """Validate the run in ``folder`` with another device / solver and ``runs`` simulated runs; the summary numbers."""
     experiment = yaml.safe_load((folder / "experiment.yaml").read_text())
+    if runs > 1:
+        experiment.setdefault("simulation", {})["run_realisations"] = runs
     if device_file is not None:
         experiment["device"] = {"file": str(device_file.resolve())}
     experiment["solver"] = solver
@@ -136,6 +138,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--subsets", type=int, default=10, help="Subsets of the static calibration's sample-size study.")
     parser.add_argument("--tails", default="both", help="Outlier tails of the fit: both, positive, negative, none.")
     parser.add_argument("--no-static", action="store_true", help="Skip the static-device baseline validations.")
+    parser.add_argument("--runs", type=int, default=1,
+                        help="Simulated runs per validation (simulation.run_realisations): pooled statistics, "
+                        "path bands from the runs' spread.")
+    parser.add_argument("--devices", type=Path, default=None,
+                        help="Reuse the motion devices of an earlier --out (its devices/ folder) instead of fitting.")
     args = parser.parse_args(argv)
     if not (args.dataset / "Dynamic_measurements").is_dir():
         print(f"error: {args.dataset} does not look like the dw1000-outdoor data set", file=sys.stderr)
@@ -155,16 +162,20 @@ def main(argv: list[str] | None = None) -> int:
         condition_of[name] = run.parts[-3]
         folders[name] = out / "runs" / name.replace("/", "-")
         dw.write_experiment(run, folders[name], static, run.parts[-3], conditions[run.parts[-3]])
-    devices = fit_condition_devices(folders, condition_of, out, args.replicates, args.tails)
+    if args.devices is not None:
+        devices = {name: args.devices / (name.replace("/", "-") + ".yaml") for name in folders}
+    else:
+        devices = fit_condition_devices(folders, condition_of, out, args.replicates, args.tails)
 
     results: dict = {}
     for name, folder in folders.items():
         variants = results.setdefault(name, {})
         if not args.no_static:
-            variants[(solvers[0], "static")] = validate_with(folder, None, solvers[0], out / "validate" / name.replace("/", "-") / "static")
+            variants[(solvers[0], "static")] = validate_with(folder, None, solvers[0], out / "validate" / name.replace("/", "-") / "static",
+                                                             args.runs)
         for solver in solvers:
             variants[(solver, "motion")] = validate_with(folder, devices[name], solver,
-                                                         out / "validate" / name.replace("/", "-") / f"motion-{solver}")
+                                                         out / "validate" / name.replace("/", "-") / f"motion-{solver}", args.runs)
     text = table(results, solvers)
     (out / "loro.md").write_text(text + "\n")
     (out / "loro.json").write_text(json.dumps(

@@ -39,7 +39,7 @@ class DynamicValidation:
     measured_summary, simulated_summary : dict or None
         ``error_summary`` (mean, std, median, 95th percentile, max [m]) over every epoch.
     epochs : pandas.DataFrame
-        One row per epoch: time [s], true / measured / simulated x, y, z [m], errors [m],
+        One row per epoch: time [s], true / measured / simulated (run 0) x, y, z [m], errors [m],
         anchors used, paths and waypoint it belongs to.
     path_points : pandas.DataFrame
         Along-/cross-track coordinates [m] of every path epoch, by source.
@@ -174,14 +174,22 @@ def validate_dynamic(experiment: Experiment, setup: SolverSetup, *, drop_invalid
         assert dynamic.route is not None
         repeats = np.full(len(names), dynamic.route.waypoint_repeats, dtype=int)
     most = int(repeats.max()) if names else 0
+    runs = sim.run_realisations
     check_size(
-        "simulation.bias_realisations", sim.bias_realisations, float(time.size) + float(len(names)) * sim.bias_realisations * most,
-        f"{time.size} epochs + {len(names)} waypoints × {sim.bias_realisations} realisations × {most} repeats",
+        "simulation.run_realisations", runs, float(runs) * time.size,
+        f"{runs} runs × {time.size} epochs",
     )
-    simulated_positions = simulate_epoch_positions(
-        setup, experiment.device, truth, available, sim.bias_mode, stream_key(sim.seed, "epochs"), time, trajectory
+    check_size(
+        "simulation.bias_realisations", sim.bias_realisations, float(runs) * time.size + float(len(names)) * sim.bias_realisations * most,
+        f"{runs} × {time.size} epochs + {len(names)} waypoints × {sim.bias_realisations} realisations × {most} repeats",
     )
-    simulated_errors = position_errors(truth, simulated_positions, planar)
+    # (R, E, 3): R independent simulated runs along the same epochs; run 0 is the one-run result
+    simulated_runs = simulate_epoch_positions(
+        setup, experiment.device, truth, available, sim.bias_mode, stream_key(sim.seed, "epochs"), time, trajectory, runs
+    )
+    simulated_positions = simulated_runs[0]
+    # pooled over the runs: the statistics of one run as the model predicts it, less one draw's luck
+    simulated_errors = position_errors(truth[None], simulated_runs, planar)
     measured_errors = None if measured_positions is None else position_errors(truth, measured_positions, planar)
 
     # Waypoints: measured epochs of the stop against B simulated stops of the same length.
@@ -219,7 +227,7 @@ def validate_dynamic(experiment: Experiment, setup: SolverSetup, *, drop_invalid
         comparison = compare_path(
             name, start, end,
             None if measured_positions is None else measured_positions[mask],
-            simulated_positions[mask], truth[mask], experiment.comparison.path_confidence,
+            simulated_runs[:, mask] if runs > 1 else simulated_positions[mask], truth[mask], experiment.comparison.path_confidence,
         )
         paths.append(comparison)
         for source, points in (("truth", truth), ("measured", measured_positions), ("simulated", simulated_positions)):
@@ -241,7 +249,7 @@ def validate_dynamic(experiment: Experiment, setup: SolverSetup, *, drop_invalid
         table.update({"measured_x": measured_positions[:, 0], "measured_y": measured_positions[:, 1],
                       "measured_z": measured_positions[:, 2], "measured_error": measured_errors})
     table.update({"simulated_x": simulated_positions[:, 0], "simulated_y": simulated_positions[:, 1],
-                  "simulated_z": simulated_positions[:, 2], "simulated_error": simulated_errors})
+                  "simulated_z": simulated_positions[:, 2], "simulated_error": simulated_errors[0]})
     table["n_anchors"] = n_anchors if available is None else available.sum(axis=1)
     labels = np.full(time.size, "", dtype=object)
     for name, mask in path_masks.items():

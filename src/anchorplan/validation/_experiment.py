@@ -113,6 +113,13 @@ class SimulationSettings(_Frozen):
         "The simulated uncertainty of a point's mean error is k times the spread of the realisation "
         "means; with 1 it is the paper's k·s/√n of one simulated experiment.",
     )
+    run_realisations: Count = Field(
+        default=1, ge=1, le=MAX_REALISATIONS,
+        description=f"Independent simulated runs R of a dynamic experiment [-], 1 … {MAX_REALISATIONS}: each its own "
+        "draw of the per-anchor accuracy offsets, noise and outliers along the same epochs; the simulated "
+        "error statistics pool the R runs and, with R ≥ 2, a path's simulated band is the prediction "
+        "interval of one run's line from the R runs' spread.",
+    )
     seed: Count = Field(default=0, ge=0, le=MAX_SEED, description="Seed of the simulated ranges [-], 0 … 2⁶⁴ − 1.")
 
 

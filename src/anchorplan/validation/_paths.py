@@ -191,6 +191,60 @@ def fit_line(s: np.ndarray, c: np.ndarray, confidence: float, serial_correlation
 
 
 @dataclass(frozen=True)
+class RunsLineFit(LineFit):
+    """The line of R ≥ 2 simulated runs of a path: their mean line and the spread of their lines.
+
+    Each run r is fitted alone (:func:`fit_line`), c_r(s) = α_r + β_r s; the line is
+    c̄(s) = ᾱ + β̄ s, and its band is the prediction interval of *one* run's line,
+
+        h(s) = t_{R−1,(1+γ)/2} · sd_r(c_r(s)) · √(1 + 1/R),
+
+    which holds everything a single run's line varies by: its own noise and the accuracy
+    offsets drawn once per run. The other fields are run 0's (n, residual_std, ρ₁, n_eff) or
+    span what every run covers (s_min, s_max).
+    """
+
+    runs: int = 0
+    intercepts: tuple[float, ...] = ()
+    slopes: tuple[float, ...] = ()
+
+    def band(self, s: np.ndarray) -> np.ndarray:
+        """Half-width [m] of the prediction interval of one run's line at ``s`` [m]."""
+        s = np.asarray(s, float)
+        lines = np.asarray(self.intercepts)[:, None] + np.asarray(self.slopes)[:, None] * s.ravel()[None, :]
+        t = stats.t.ppf(0.5 + self.confidence / 2.0, self.runs - 1)
+        return (t * lines.std(axis=0, ddof=1) * np.sqrt(1.0 + 1.0 / self.runs)).reshape(s.shape)
+
+    def as_dict(self) -> dict[str, float | int]:
+        """Plain types for JSON: run 0's fit, the mean line, and the runs' spread of intercepts and slopes."""
+        out = super().as_dict()
+        out.update({"runs": self.runs, "intercept_spread": float(np.std(self.intercepts, ddof=1)),
+                    "slope_spread": float(np.std(self.slopes, ddof=1))})
+        return out
+
+
+def fit_runs(s: np.ndarray, c: np.ndarray, confidence: float) -> LineFit | None:
+    """:class:`RunsLineFit` of R runs' points, s and c (R, N) [m] in time order; None if < 2 runs fit.
+
+    With one run (R = 1) it is that run's :func:`fit_line`.
+    """
+    fits = [fit_line(s_r, c_r, confidence) for s_r, c_r in zip(s, c)]
+    if len(fits) == 1:
+        return fits[0]
+    fits = [f for f in fits if f is not None]
+    if len(fits) < 2:
+        return None
+    first = fits[0]
+    intercepts = tuple(f.intercept for f in fits)
+    slopes = tuple(f.slope for f in fits)
+    return RunsLineFit(
+        first.n, float(np.mean(intercepts)), float(np.mean(slopes)), first.residual_std, first.s_mean,
+        max(f.s_min for f in fits), min(f.s_max for f in fits), first.sxx, confidence,
+        first.autocorrelation, first.n_effective, len(fits), intercepts, slopes,
+    )
+
+
+@dataclass(frozen=True)
 class PathComparison:
     """Measured against simulated line fit on one path segment.
 
@@ -247,7 +301,13 @@ def compare_path(
     truth: np.ndarray,
     confidence: float,
 ) -> PathComparison:
-    """Fit and compare the path's measured and simulated estimates (N, 3) [m], in time order."""
+    """Fit and compare the path's measured and simulated estimates [m], in time order.
+
+    ``measured`` and ``truth`` are (N, 3); ``simulated`` is (N, 3) for one run or (R, N, 3) for R
+    runs. With R ≥ 2 the simulated band is the prediction interval of one run's line
+    (:class:`RunsLineFit`), which already holds a run's own noise, so E_n = |Δc| / h_sim;
+    otherwise E_n = |Δc| / √(h_meas² + h_sim²).
+    """
     _, _, length = path_frame(start, end)
 
     def fit(points: np.ndarray | None) -> LineFit | None:
@@ -255,7 +315,9 @@ def compare_path(
             return None
         return fit_line(*path_coordinates(points, start, end), confidence)
 
-    measured_fit, simulated_fit, truth_fit = fit(measured), fit(simulated), fit(truth)
+    simulated = np.asarray(simulated, float)
+    measured_fit, truth_fit = fit(measured), fit(truth)
+    simulated_fit = fit(simulated) if simulated.ndim == 2 else fit_runs(*path_coordinates(simulated, start, end), confidence)
     ends = (tuple(float(v) for v in start), tuple(float(v) for v in end))
     if measured_fit is None or simulated_fit is None:
         grid = np.linspace(0.0, length, GRID_POINTS)
@@ -265,7 +327,7 @@ def compare_path(
     grid = np.linspace(low, high, GRID_POINTS) if high > low else np.array([0.5 * (low + high)])
     gap = np.abs(measured_fit.predict(grid) - simulated_fit.predict(grid))
     h_measured, h_simulated = measured_fit.band(grid), simulated_fit.band(grid)
-    en = gap / np.hypot(h_measured, h_simulated)
+    en = gap / (h_simulated if isinstance(simulated_fit, RunsLineFit) else np.hypot(h_measured, h_simulated))
     worst = float(en.max())
     return PathComparison(
         name, *ends, length, measured_fit, simulated_fit, truth_fit, grid, en,

@@ -72,14 +72,17 @@ def simulate_epoch_positions(
     key: np.uint64,
     time: np.ndarray | None = None,
     trajectory=None,
+    realisations: int = 1,
 ) -> np.ndarray:
-    """One simulated localization per epoch, with the anchors that epoch had.
+    """R simulated runs, one localization per epoch each, with the anchors that epoch had.
 
-    Without motion terms (``device.motion`` None) every epoch is an independent static draw
-    (its own key). With them the epochs are one time series (``ranging.motion_ranges``, one
-    track keyed ``tag_keys(key, [0])``): latency, motion σ, outliers and AR(1) errors along
-    ``time``; 'per-pair' then draws the accuracy term once per anchor for the whole run,
-    'per-measurement' per epoch (serially correlated with the correlation time).
+    Without motion terms (``device.motion`` None) every epoch of every run is an independent
+    static draw: run r, epoch e has key ``tag_keys(key, [r·E + e])``. With them each run is one
+    time series (``ranging.motion_ranges``, track r keyed ``tag_keys(key, [r])``): latency,
+    motion σ, outliers and AR(1) errors along ``time``; 'per-pair' then draws the accuracy term
+    once per anchor for the whole run, 'per-measurement' per epoch (serially correlated with the
+    correlation time). Run 0 is what a single realisation draws, and a run's numbers do not
+    depend on R.
 
     Parameters
     ----------
@@ -92,25 +95,31 @@ def simulate_epoch_positions(
     trajectory : validation Trajectory, optional
         Ground truth finer than the epochs: the delayed positions p(t − latency) are taken from
         it (in a planar experiment z is the epochs' own, the tag height).
+    realisations : int
+        Independent simulated runs R [-].
 
     Returns
     -------
-    (E, 3) array [m]
+    (R, E, 3) array [m]
         NaN where the epoch has too few anchors.
     """
     points = np.asarray(truth, float)
-    if device.motion is not None and time is not None and points.shape[0] > 0:
-        ranges = _series_ranges(setup, device, points, np.asarray(time, float), trajectory, bias_mode, key)
+    n_epochs = points.shape[0]
+    if device.motion is not None and time is not None and n_epochs > 0:
+        ranges = _series_ranges(setup, device, points, np.asarray(time, float), trajectory, bias_mode, key, realisations)
     else:
-        ranges = perturb_ranges(ideal_ranges(setup.anchors, points), device, 1, tag_keys(key, np.arange(points.shape[0])), bias_mode)[:, 0, :]
+        items = np.tile(points, (realisations, 1))  # run-major: item = r · E + e
+        keys = tag_keys(key, np.arange(realisations * n_epochs))
+        ranges = perturb_ranges(ideal_ranges(setup.anchors, items), device, 1, keys, bias_mode)[:, 0, :]
+        ranges = ranges.reshape(realisations, n_epochs, -1)
     if available is not None:
-        ranges = np.where(available, ranges, np.nan)
-    return solve_epochs(setup, ranges)
+        ranges = np.where(available[None], ranges, np.nan)
+    return solve_epochs(setup, ranges.reshape(realisations * n_epochs, -1)).reshape(realisations, n_epochs, 3)
 
 
 def _series_ranges(setup: SolverSetup, device: DeviceModel, points: np.ndarray, time: np.ndarray, trajectory,
-                   bias_mode: str, key: np.uint64) -> np.ndarray:
-    """(E, K) ranges of the run as one track of the motion model."""
+                   bias_mode: str, key: np.uint64, realisations: int) -> np.ndarray:
+    """(R, E, K) ranges of R runs, each one track of the motion model along the same epochs."""
     delayed = None
     if trajectory is not None:
         assert device.motion is not None
@@ -121,6 +130,7 @@ def _series_ranges(setup: SolverSetup, device: DeviceModel, points: np.ndarray, 
         # before the record starts: the epochs' own interpolation (the first segment extended)
         if outside.any():
             delayed[outside] = delayed_positions(points[None], time, device.motion.latency)[0][outside]
-        delayed = delayed[None]
-    return motion_ranges(setup.anchors, points[None], time, device, tag_keys(key, np.arange(1)), bias_mode,
-                         delayed=delayed)[0]
+        delayed = np.broadcast_to(delayed, (realisations,) + delayed.shape)
+    tracks = np.broadcast_to(points, (realisations,) + points.shape)
+    return motion_ranges(setup.anchors, tracks, time, device, tag_keys(key, np.arange(realisations)), bias_mode,
+                         delayed=delayed)

@@ -122,7 +122,8 @@ class ValidationResult:
             },
             "anchors": {name: list(p) for name, p in experiment.anchors.items()},
             "coverage_factor": experiment.comparison.coverage_factor,
-            "simulation": experiment.simulation.model_dump(),
+            # a single simulated run leaves the key out: summaries of earlier versions stay byte-identical
+            "simulation": experiment.simulation.model_dump(exclude={"run_realisations"} if experiment.simulation.run_realisations == 1 else None),
             "notes": list(self.notes),
         }
         if self.dropped is not None:
