@@ -117,6 +117,77 @@ def test_motion_sigma_only_while_moving_and_grows_with_speed():
         assert err.std() == pytest.approx(sigma, rel=0.03)
 
 
+def _outlier_excess(device, n_tracks, n_epochs, seed=5):
+    tracks = _still_tracks(n_tracks, n_epochs)
+    r = motion_ranges(ANCHORS, tracks, np.arange(n_epochs) * 0.1, device, _keys(n_tracks, seed))
+    return r - np.linalg.norm(tracks[0, 0] - ANCHORS, axis=-1)
+
+
+def _run_lengths(hit):
+    """Lengths of the runs of True along the last axis of a (…, E) bool array, pooled."""
+    flat = hit.reshape(-1, hit.shape[-1])
+    padded = np.concatenate([np.zeros((flat.shape[0], 1), bool), flat, np.zeros((flat.shape[0], 1), bool)], axis=1)
+    change = np.diff(padded.astype(np.int8), axis=1)
+    return np.flatnonzero(change.ravel() == -1) - np.flatnonzero(change.ravel() == 1)
+
+
+@pytest.mark.parametrize("sign", ["short", "both"])
+def test_outlier_sign(sign):
+    device = _device(outlier_probability=0.1, outlier_scale=2.0, outlier_sign=sign)
+    excess = _outlier_excess(device, 400, 50)
+    hit = np.abs(excess) > 1e-12
+    if sign == "short":
+        assert np.all(excess < 1e-12)
+        assert -excess[hit].mean() == pytest.approx(2.0, rel=0.03)
+    else:
+        share = (excess[hit] < 0).mean()
+        assert share == pytest.approx(0.5, abs=3 * np.sqrt(0.25 / hit.sum()))
+        # the sign does not depend on the size: both halves have the exponential's mean
+        assert -excess[excess < -1e-12].mean() == pytest.approx(excess[excess > 1e-12].mean(), rel=0.06)
+    # the occurrences are the long-range ones: sign only flips the excess
+    long = _outlier_excess(_device(outlier_probability=0.1, outlier_scale=2.0), 400, 50)
+    np.testing.assert_allclose(np.abs(excess), long, atol=1e-9)
+
+
+def test_outlier_bursts_are_a_markov_chain_with_share_p_and_mean_length_b():
+    p, b = 0.02, 3.0
+    device = _device(outlier_probability=p, outlier_scale=1.0, outlier_burst_length=b)
+    excess = _outlier_excess(device, 200, 500)  # (T, E, K)
+    hit = np.moveaxis(excess > 1e-12, 1, 2)  # (T, K, E): one chain per track and anchor
+    n = hit.size
+    assert hit.mean() == pytest.approx(p, abs=4 * np.sqrt(p * b / n))  # runs of b: ~b× the Bernoulli variance
+    lengths = _run_lengths(hit)
+    assert lengths.mean() == pytest.approx(b, rel=0.05)
+    # geometric: P(length ≥ 2) = 1 − 1/b, by the transition on → on
+    assert (lengths >= 2).mean() == pytest.approx(1 - 1 / b, abs=0.03)
+    q = p / (b * (1 - p))
+    before, after = hit[..., :-1], hit[..., 1:]
+    assert after[~before].mean() == pytest.approx(q, rel=0.06)
+
+
+def test_outlier_chain_by_hand_on_the_same_uniforms():
+    from anchorplan.ranging._streams import OUTLIER_SALT, unit_uniform
+
+    p, b, n_epochs = 0.1, 4.0, 300
+    device = _device(outlier_probability=p, outlier_scale=1.0, outlier_burst_length=b)
+    keys = _keys(2, seed=9)
+    excess = _outlier_excess(device, 2, n_epochs, seed=9)
+    n_anchors = ANCHORS.shape[0]
+    for t in range(2):
+        key = keys[t] ^ OUTLIER_SALT
+        for k in range(n_anchors):
+            on = False
+            for e in range(n_epochs):
+                threshold = p if e == 0 else (1 - 1 / b if on else p / (b * (1 - p)))
+                on = unit_uniform(key, np.uint64(e * n_anchors + k)) < threshold
+                assert on == (excess[t, e, k] > 1e-12), (t, e, k)
+
+
+def test_burst_length_bounds_the_outlier_probability():
+    with pytest.raises(ValueError, match="outlier_burst_length"):
+        MotionTerms(outlier_probability=0.8, outlier_scale=1.0, outlier_burst_length=2.0)
+
+
 @pytest.mark.parametrize("mode", ["per-pair", "per-measurement"])
 def test_chunking_the_tracks_changes_nothing(mode):
     rng = np.random.default_rng(1)
@@ -127,6 +198,10 @@ def test_chunking_the_tracks_changes_nothing(mode):
     keys = _keys(23)
     whole = motion_ranges(ANCHORS, tracks, times, device, keys, mode)
     parts = [motion_ranges(ANCHORS, tracks[i:i + 7], times, device, keys[i:i + 7], mode) for i in range(0, 23, 7)]
+    np.testing.assert_array_equal(np.concatenate(parts), whole)
+    bursty = device.model_copy(update={"motion": device.motion.model_copy(update={"outlier_sign": "both", "outlier_burst_length": 3.0})})
+    whole = motion_ranges(ANCHORS, tracks, times, bursty, keys, mode)
+    parts = [motion_ranges(ANCHORS, tracks[i:i + 7], times, bursty, keys[i:i + 7], mode) for i in range(0, 23, 7)]
     np.testing.assert_array_equal(np.concatenate(parts), whole)
 
 

@@ -17,6 +17,12 @@ OFF_VALUES: dict[str, Any] = {
     "accuracy_distribution": "uniform", "accuracy_samples": None, "motion": None,
 }
 
+#: Motion terms left out of a dump while off (device files written before them stay byte-identical).
+MOTION_OFF_VALUES: dict[str, Any] = {"outlier_sign": "long", "outlier_burst_length": 1.0}
+
+#: Signs of the outlier excess (``MotionTerms.outlier_sign``), in the kernel's code order.
+OUTLIER_SIGNS: tuple[str, ...] = ("long", "short", "both")
+
 #: Ways the per-pair accuracy term is drawn (``DeviceModel.accuracy_distribution``).
 ACCURACY_DISTRIBUTIONS: tuple[str, ...] = ("uniform", "normal", "empirical")
 #: Distributions of the excess range of an outlier (``MotionTerms.outlier_distribution``).
@@ -36,8 +42,13 @@ class MotionTerms(BaseModel):
     * serial correlation: each anchor–tag error is AR(1) along the epochs,
       w_e = ρ_e w_(e−1) + sqrt(1 − ρ_e²) z_e with ρ_e = exp(−(t_e − t_(e−1)) / τ), which keeps
       the marginal σ (τ = ``correlation_time``; 0: independent epochs);
-    * outliers: with probability p per range a positive excess is added, exponential of mean
-      ``outlier_scale`` (late multipath arrivals) or uniform over [0, ``outlier_scale``].
+    * outliers: with probability p per range an excess is added, exponential of mean
+      ``outlier_scale`` (late multipath arrivals) or uniform over [0, ``outlier_scale``]; long
+      (+, default), short (−: stale or corrupt records) or either with equal odds
+      (``outlier_sign``). With ``outlier_burst_length`` b > 1 epochs the outliers of each anchor
+      come in bursts: a two-state Markov chain along the epochs, on → on with probability
+      1 − 1/b (bursts of geometric length, mean b), off → on with q = p / (b (1 − p)), so the
+      stationary share of outliers stays p; the first epoch is on with probability p.
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
@@ -65,16 +76,33 @@ class MotionTerms(BaseModel):
     outlier_scale: NonNegativeMetres = Field(
         default=0.0, description="Outlier scale [m]: mean (exponential) or upper bound (uniform) of the excess."
     )
+    outlier_sign: Literal["long", "short", "both"] = Field(
+        default="long",
+        description="Sign of the outlier excess: 'long' ranges (+), 'short' ranges (−) or 'both' (each sign with odds 1/2).",
+    )
+    outlier_burst_length: float = Field(
+        default=1.0, ge=1.0,
+        description="Mean burst length b [epochs] of one anchor's outliers; 1: independent ranges, > 1: a Markov "
+        "on/off chain along the epochs with the same stationary share p.",
+    )
     correlation_time: NonNegative = Field(
         default=0.0,
         description="AR(1) correlation time τ [s] of each anchor–tag error along time; ρ = exp(−Δt/τ) "
         "between epochs Δt [s] apart; 0: independent epochs.",
     )
 
+    @model_serializer(mode="wrap")
+    def _dump_without_off_terms(self, handler: Any) -> Any:
+        return without_defaults(handler(self), MOTION_OFF_VALUES)
+
     @model_validator(mode="after")
     def _outliers_have_a_size(self) -> "MotionTerms":
         if self.outlier_probability > 0.0 and self.outlier_scale <= 0.0:
             raise ValueError("outlier_probability > 0 needs outlier_scale > 0 m")
+        b = self.outlier_burst_length
+        if b > 1.0 and self.outlier_probability > b / (b + 1.0):
+            # off → on would need q = p / (b (1 − p)) > 1
+            raise ValueError(f"outlier_probability ≤ b / (b + 1) = {b / (b + 1.0):.4g} with outlier_burst_length b = {b:g}")
         return self
 
 

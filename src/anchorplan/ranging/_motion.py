@@ -13,7 +13,11 @@ each off by default):
 3. Gaussian scatter σ_e = sqrt(σ(d_e)² + σ_m²·[v_e > v_still] + (σ_v v_e)²), times an AR(1)
    standard normal w_e = ρ_e w_(e−1) + sqrt(1 − ρ_e²) z_e, ρ_e = exp(−(t_e − t_(e−1))/τ),
    w_0 = z_0: every w_e is N(0, 1), lag-1 correlation ρ;
-4. outliers: with probability p a positive excess, exponential of mean s or uniform on [0, s].
+4. outliers: with probability p an excess, exponential of mean s or uniform on [0, s], long (+),
+   short (−) or either; independent per range, or (burst length b > 1) per anchor a Markov
+   on/off chain along the epochs: u_e < θ_e is on, θ_0 = p, θ_e = 1 − 1/b after an on epoch and
+   q = p / (b (1 − p)) after an off one. The sign of 'both' is u_e < θ_e / 2 (given on, u_e/θ_e is
+   uniform), so it needs no stream of its own.
 
 Draws are counter-based (``ranging._streams``): track key × salt, counter e·K + k, so the
 numbers do not depend on how tracks are chunked. With no motion terms, speed 0 and a track
@@ -27,7 +31,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from anchorplan.models._device import OUTLIER_DISTRIBUTIONS, DeviceModel, MotionTerms
+from anchorplan.models._device import OUTLIER_DISTRIBUTIONS, OUTLIER_SIGNS, DeviceModel, MotionTerms
 from anchorplan.ranging._ideal import ideal_ranges
 from anchorplan.ranging._perturb import BIAS_MODES, accuracy_arguments, accuracy_from_normal, accuracy_term
 from anchorplan.ranging._streams import (
@@ -77,7 +81,8 @@ def _walk_headings(keys, n_points, turn):
 
 @njit(parallel=True, cache=True)
 def _motion_kernel(distances, times, speeds, keys, accuracy, offset, scale, edges, sigmas, per_pair, code,
-                   samples, sigma_motion, sigma_speed, still, p_out, out_uniform, out_scale, tau):
+                   samples, sigma_motion, sigma_speed, still, p_out, out_uniform, out_scale, tau,
+                   out_sign=0, burst=1.0):
     n_tracks, n_epochs, n_anchors = distances.shape
     out = np.empty_like(distances)
     n_bins = sigmas.size
@@ -89,6 +94,9 @@ def _motion_kernel(distances, times, speeds, keys, accuracy, offset, scale, edge
         size_key = keys[t] ^ OUTLIER_SIZE_SALT
         noise = np.zeros(n_anchors)
         bias_state = np.zeros(n_anchors)
+        on = np.zeros(n_anchors, dtype=np.bool_)
+        stay = 1.0 - 1.0 / burst
+        start = p_out / (burst * (1.0 - p_out)) if burst > 1.0 else p_out
         for e in range(n_epochs):
             rho = 0.0
             if tau > 0.0 and e > 0:
@@ -119,9 +127,18 @@ def _motion_kernel(distances, times, speeds, keys, accuracy, offset, scale, edge
                 z = standard_normal(noise_key, counter)
                 noise[k] = z if (e == 0 or tau == 0.0) else rho * noise[k] + innovation * z
                 r = centre + a_term + sigma * noise[k]
-                if p_out > 0.0 and unit_uniform(outlier_key, counter) < p_out:
-                    u = unit_uniform(size_key, counter)
-                    r += out_scale * u if out_uniform else -out_scale * math.log(1.0 - u)
+                if p_out > 0.0:
+                    u_on = unit_uniform(outlier_key, counter)
+                    threshold = p_out
+                    if burst > 1.0 and e > 0:
+                        threshold = stay if on[k] else start
+                    on[k] = u_on < threshold
+                    if on[k]:
+                        u = unit_uniform(size_key, counter)
+                        excess = out_scale * u if out_uniform else -out_scale * math.log(1.0 - u)
+                        if out_sign == 1 or (out_sign == 2 and u_on < 0.5 * threshold):
+                            excess = -excess
+                        r += excess
                 out[t, e, k] = r
     return out
 
@@ -223,6 +240,7 @@ def motion_ranges(
         float(terms.sigma_in_motion), float(terms.sigma_per_speed), float(terms.stationary_speed),
         float(terms.outlier_probability), OUTLIER_DISTRIBUTIONS.index(terms.outlier_distribution) == 1,
         float(terms.outlier_scale), float(terms.correlation_time),
+        OUTLIER_SIGNS.index(terms.outlier_sign), float(terms.outlier_burst_length),
     )
 
 
