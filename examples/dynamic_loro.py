@@ -40,8 +40,8 @@ P95_TOLERANCE = 0.25
 
 
 def fit_condition_devices(folders: dict[str, Path], condition_of: dict[str, str], out: Path, replicates: int,
-                          tails: str = "both") -> dict[str, Path]:
-    """Run name → device file with motion terms fitted on the other runs of its condition."""
+                          tails: str = "both", in_sample: bool = False) -> dict[str, Path]:
+    """Run name → device file with motion terms fitted on the other runs of its condition (or on itself)."""
     from anchorplan.calibration._dynamic import fit_motion
     from anchorplan.calibration._dynamic_device import motion_device
     from anchorplan.calibration._dynamic_runs import run_ranges_from_experiment
@@ -51,7 +51,7 @@ def fit_condition_devices(folders: dict[str, Path], condition_of: dict[str, str]
     ranges = {name: run_ranges_from_experiment(e) for name, e in experiments.items()}
     devices, fits = {}, {}
     for name in folders:
-        others = [n for n in folders if n != name and condition_of[n] == condition_of[name]]
+        others = [name] if in_sample else [n for n in folders if n != name and condition_of[n] == condition_of[name]]
         device = experiments[name].device
         fit = fit_motion([ranges[n] for n in others], device, n_replicates=replicates, bias_mode="per-pair", tails=tails)
         target = out / "devices" / (name.replace("/", "-") + ".yaml")
@@ -63,7 +63,8 @@ def fit_condition_devices(folders: dict[str, Path], condition_of: dict[str, str]
         fits[name] = {k: e.as_dict() for k, e in fit.estimates().items()}
         print(f"{name}: fitted on {', '.join(others)}: latency {1000 * fit.latency.value:.0f} ms, "
               f"σ_m {100 * fit.sigma_in_motion.value:.1f} cm, outliers {100 * fit.outlier_probability.value:.2f} %, "
-              f"τ {fit.correlation_time.value:.2f} s, μ {100 * fit.mean.value:+.1f} cm", flush=True)
+              f"τ {fit.correlation_time.value:.2f} s, μ {100 * fit.mean.value:+.1f} cm, "
+              f"short-outlier bursts {fit.negative_burst_length.value:.2f} ranges", flush=True)
     (out / "fits.json").write_text(json.dumps(fits, indent=2) + "\n")
     return devices
 
@@ -141,6 +142,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=1,
                         help="Simulated runs per validation (simulation.run_realisations): pooled statistics, "
                         "path bands from the runs' spread.")
+    parser.add_argument("--in-sample", action="store_true",
+                        help="Fit each run's motion terms on that run itself (a diagnostic: what the model can do "
+                        "when the between-run spread is taken away).")
     parser.add_argument("--devices", type=Path, default=None,
                         help="Reuse the motion devices of an earlier --out (its devices/ folder) instead of fitting.")
     args = parser.parse_args(argv)
@@ -165,7 +169,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.devices is not None:
         devices = {name: args.devices / (name.replace("/", "-") + ".yaml") for name in folders}
     else:
-        devices = fit_condition_devices(folders, condition_of, out, args.replicates, args.tails)
+        devices = fit_condition_devices(folders, condition_of, out, args.replicates, args.tails, args.in_sample)
 
     results: dict = {}
     for name, folder in folders.items():

@@ -23,6 +23,9 @@ Fit (:mod:`anchorplan.calibration._dynamic_fit` for the pieces):
   error of the truth projects nearly equally onto every range and moves the position little
   — and the independent part σ_ind; σ_in_motion = √max(σ_ind² − v_static, 0), v_static the
   static σ(d)² of the same ranges (:func:`~._dynamic_runs.static_variance`); σ_ind also per distance bin;
+* burst length of each tail's outliers [ranges] (:mod:`~._dynamic_outliers`): the Markov
+  on → on share of consecutive ranges of one anchor beyond 10 σ, corrected for the outliers
+  inside 10 σ;
 * correlation time τ [s] = −Δt / ln ρ₁, ρ₁ the lag-1 autocorrelation of the independent
   part over consecutive ranges of one anchor ≤ 1.5 Δt apart (:func:`~._dynamic_split.independent_rho`), Δt the update
   interval (median such gap).
@@ -55,6 +58,7 @@ from anchorplan.calibration._dynamic_fit import (
     update_interval,
     weights_from_starts,
 )
+from anchorplan.calibration._dynamic_outliers import tail_burst_lengths
 from anchorplan.calibration._dynamic_runs import RunRanges, combine_runs, residuals, static_variance
 from anchorplan.calibration._dynamic_split import anchor_spread, independent_bins, independent_rho, split_core
 from anchorplan.calibration._fit import Estimate
@@ -105,6 +109,8 @@ class MotionFit:
     positive_scale: Estimate
     negative_probability: Estimate
     negative_scale: Estimate
+    positive_burst_length: Estimate
+    negative_burst_length: Estimate
     rho: Estimate
     correlation_time: Estimate
     update_interval: float
@@ -142,6 +148,7 @@ class MotionFit:
             "sigma_common": self.sigma_common, "sigma_independent": self.sigma_independent, "sigma_in_motion": self.sigma_in_motion,
             "positive_probability": self.positive_probability, "positive_scale": self.positive_scale,
             "negative_probability": self.negative_probability, "negative_scale": self.negative_scale,
+            "positive_burst_length": self.positive_burst_length, "negative_burst_length": self.negative_burst_length,
             "rho": self.rho, "correlation_time": self.correlation_time,
         }
 
@@ -355,12 +362,13 @@ def fit_motion(
         split = split_core(e, sub.anchor, epoch, mix, weights)
         independent = split.independent
         rho = independent_rho(split, epoch, first, second, pair_w)
+        tails = _far_tails(split.c, mix.sigma, weights)
         return {
             "latency": lat, "mean": mix.mean, "anchor_spread": anchor_spread(mix, sub.anchor, weights),
             "sigma": mix.sigma, "sigma_common": float(np.sqrt(split.common)),
             "sigma_independent": float(np.sqrt(independent)),
             "sigma_in_motion": float(np.sqrt(max(independent - v_static, 0.0))),
-            **_far_tails(split.c, mix.sigma, weights),
+            **tails, **tail_burst_lengths(split.c, FAR_TAIL * mix.sigma, tails, first, second, pair_w),
             "rho": rho, "correlation_time": correlation_time(rho, interval),
         }
 
