@@ -85,7 +85,9 @@ def validate_with(folder: Path, device_file: Path | None, solver: str, target: P
     dw.run_cli(["validate", str(path), "--out", str(target / "results"), "--no-figures", "--no-report"])
     dynamic = json.loads((target / "results" / "validation.json").read_text())["dynamic"]
     m, s = dynamic["measured_summary"], dynamic["simulated_summary"]
+    runs = dynamic.get("simulated_runs") or {}
     return {
+        "run_means": runs.get("mean_error"), "run_p95s": runs.get("p95_error"),
         "measured_mean": m["mean_error"], "simulated_mean": s["mean_error"],
         "measured_p95": m["p95_error"], "simulated_p95": s["p95_error"],
         "measured_median": m["median_error"], "simulated_median": s["median_error"],
@@ -118,6 +120,7 @@ def table(results: dict, solvers: list[str]) -> str:
     lines += ["", "| solver | device | mean within ±15 % | p95 within ±25 % | paths compatible |", "|---|---|---|---|---|"]
     for (solver, device), c in counts.items():
         lines.append(f"| {solver} | {device} | {c[0]} of {c[4]} | {c[1]} of {c[4]} | {c[2]} of {c[3]} |")
+    lines += ["", run_spread_table(results)]
     if len(solvers) > 1:
         base = solvers[0]
         lines += ["", f"| run | measured mean, {base} | " + " | ".join(f"measured mean, {s}" for s in solvers[1:]) + " |",
@@ -128,6 +131,57 @@ def table(results: dict, solvers: list[str]) -> str:
                      for s in solvers[1:]]
             lines.append(f"| {run} | {ref:.2f} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def between_runs_table(results: dict, condition_of: dict[str, str]) -> str:
+    """The measured runs against each other: each run's mean and p95 against the average of the other runs of its condition.
+
+    A predictor that knew the other runs' *measured* errors exactly (and so had learnt everything a fit
+    on them can) would predict about their average; how far each run lies from it shows how much of
+    the miss is the runs' own spread.
+    """
+    measured = {}
+    for run, variants in results.items():
+        r = next(iter(variants.values()))
+        measured[run] = (r["measured_mean"], r["measured_p95"])
+    lines = ["| run | measured mean / p95 [m] | other runs' means [m] | run against their average: mean, p95 |",
+             "|---|---|---|---|"]
+    hits = [0, 0]
+    for run, (mean, p95) in measured.items():
+        others = [n for n in measured if n != run and condition_of[n] == condition_of[run]]
+        avg_m = float(np.mean([measured[n][0] for n in others]))
+        avg_p = float(np.mean([measured[n][1] for n in others]))
+        hits[0] += _within(avg_m, mean, MEAN_TOLERANCE)
+        hits[1] += _within(avg_p, p95, P95_TOLERANCE)
+        lines.append(f"| {run} | {mean:.2f} / {p95:.2f} | {', '.join(f'{measured[n][0]:.2f}' for n in others)} | "
+                     f"{100 * (mean / avg_m - 1):+.0f} %, {100 * (p95 / avg_p - 1):+.0f} % |")
+    lines.append(f"| **others' average within target** | | | mean {hits[0]} of {len(measured)}, p95 {hits[1]} of {len(measured)} |")
+    return "\n".join(lines)
+
+
+def run_spread_table(results: dict) -> str:
+    """How far one simulated run's mean and p95 stray from the pooled prediction (needs --runs ≥ 2).
+
+    If the model were exactly right, the measured run would be one more such run: the share of
+    simulated runs within ±15 % (mean) and ±25 % (p95) of the pooled value is then the chance
+    that a perfect model meets the targets on that run.
+    """
+    lines = ["| run | device | run means 10–90 % [m] | runs' mean within ±15 % | run p95s 10–90 % [m] | runs' p95 within ±25 % "
+             "| measured mean, p95: rank among the runs |", "|---|---|---|---|---|---|---|"]
+    for run, variants in results.items():
+        for (solver, device), r in variants.items():
+            if not r.get("run_means"):
+                continue
+            means, p95s = np.asarray(r["run_means"]), np.asarray(r["run_p95s"])
+            lo_m, hi_m = np.quantile(means, [0.1, 0.9])
+            lo_p, hi_p = np.quantile(p95s, [0.1, 0.9])
+            in_m = np.mean(np.abs(means / r["simulated_mean"] - 1) <= MEAN_TOLERANCE)
+            in_p = np.mean(np.abs(p95s / r["simulated_p95"] - 1) <= P95_TOLERANCE)
+            rank_m = np.mean(means < r["measured_mean"])
+            rank_p = np.mean(p95s < r["measured_p95"])
+            lines.append(f"| {run} | {device} | {lo_m:.2f} … {hi_m:.2f} | {100 * in_m:.0f} % | {lo_p:.2f} … {hi_p:.2f} | "
+                         f"{100 * in_p:.0f} % | {100 * rank_m:.0f} %, {100 * rank_p:.0f} % |")
+    return "\n".join(lines) if len(lines) > 2 else ""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -180,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
         for solver in solvers:
             variants[(solver, "motion")] = validate_with(folder, devices[name], solver,
                                                          out / "validate" / name.replace("/", "-") / f"motion-{solver}", args.runs)
-    text = table(results, solvers)
+    text = table(results, solvers) + "\n\n" + between_runs_table(results, condition_of)
     (out / "loro.md").write_text(text + "\n")
     (out / "loro.json").write_text(json.dumps(
         {run: {f"{s}|{d}": r for (s, d), r in v.items()} for run, v in results.items()}, indent=2) + "\n")

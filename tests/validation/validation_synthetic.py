@@ -66,11 +66,11 @@ def route_position(t: np.ndarray) -> np.ndarray:
 
 def write_dynamic(folder: Path, *, sigma: float = SIGMA, model_sigma: float = SIGMA, offset: float = 0.0,
                   model_offset: float = 0.0, seed: int = 0, latency: float = 0.0,
-                  model_motion: dict | None = None) -> Path:
+                  model_motion: dict | None = None, runs: int = 1) -> Path:
     """A planar dynamic run: RTK-like truth at 8 Hz, ranging rounds at 10 Hz staggered by 2 ms.
 
     ``latency`` [s]: a range stamped t is the distance at t − latency; ``model_motion``: the
-    experiment device's ``motion:`` terms.
+    experiment device's ``motion:`` terms; ``runs``: simulated runs (``simulation.run_realisations``).
     """
     rng = np.random.default_rng(seed)
     truth_time = np.arange(0.0, 28.0 + 1e-9, 0.125)
@@ -88,7 +88,7 @@ def write_dynamic(folder: Path, *, sigma: float = SIGMA, model_sigma: float = SI
         "name": "synthetic-dynamic", "anchors": ANCHORS,
         "device": {**device(model_sigma, model_offset), **({} if model_motion is None else {"motion": model_motion})},
         "solver": "levenberg-marquardt", "tag_height": 1.0,
-        "simulation": {"bias_realisations": 20, "seed": 2},
+        "simulation": {"bias_realisations": 20, "seed": 2, **({"run_realisations": runs} if runs > 1 else {})},
         "dynamic": {
             "trajectory": "truth.csv", "measurements": "ranges.csv", "epoch_window": 0.05,
             "waypoints": {"W1": {"x": 18.0, "y": 2.0, "z": 1.0, "start_time": 16.2, "end_time": 21.8}},

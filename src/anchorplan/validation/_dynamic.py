@@ -52,6 +52,9 @@ class DynamicValidation:
         Localizations of one run (route points and waypoint stops, shared ones once).
     dropped : DroppedRanges or None
         Invalid measured ranges left out (``drop_invalid``); None when not asked for.
+    simulated_runs : dict or None
+        With R ≥ 2 simulated runs: each run's own mean, median and 95th percentile [m] (lists of
+        R), the spread a single run's statistics have under the model; None for one run.
     """
 
     waypoints: tuple[PointComparison, ...]
@@ -66,6 +69,7 @@ class DynamicValidation:
     n_outside: int
     n_localizations: int
     dropped: DroppedRanges | None = None
+    simulated_runs: dict | None = None
 
     def waypoints_table(self) -> pd.DataFrame:
         """The numbers behind Fig. 9: one row per waypoint."""
@@ -273,4 +277,7 @@ def validate_dynamic(experiment: Experiment, setup: SolverSetup, *, drop_invalid
         n_outside=n_outside,
         n_localizations=int(route.n_localizations if route is not None else time.size),
         dropped=dropped,
+        simulated_runs=None if runs == 1 else {
+            key: [error_summary(e)[key] for e in simulated_errors] for key in ("mean_error", "median_error", "p95_error")
+        },
     )

@@ -150,6 +150,8 @@ class ValidationResult:
                 "compatible_paths": _count(p.compatible for p in d.paths),
                 "compatible_waypoints": _count(p.compatible for p in d.waypoints),
             }
+            if d.simulated_runs is not None:
+                out["dynamic"]["simulated_runs"] = d.simulated_runs
         out["verdicts"] = [v.__dict__ for v in self.verdicts()]
         return out
 
