@@ -10,7 +10,8 @@ p(t) the truth interpolated linearly (z = tag height when planar). Only ranges t
 tag moves (true speed ≥ ``min_speed``) are used: at rest latency is invisible and the device
 has no motion terms to show.
 
-Fit (:mod:`anchorplan.calibration._dynamic_fit` for the pieces):
+Fit (the pieces: the mixture :mod:`._dynamic_mixture`, serial correlation :mod:`._dynamic_serial`,
+bootstrap blocks :mod:`._dynamic_blocks`):
 
 * latency L̂ [s]: the maximum of the mixture log-likelihood over a latency grid, refined by
   golden-section search between the grid neighbours of the best grid point;
@@ -43,19 +44,10 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from anchorplan.calibration._dynamic_fit import (
-    Mixture,
-    block_starts,
-    consecutive_pairs,
-    core_responsibility,
-    correlation_time,
-    fit_mixture,
-    latency_profile,
-    pair_weights,
-    update_interval,
-    weights_from_starts,
-)
+from anchorplan.calibration._dynamic_blocks import block_starts, pair_weights, weights_from_starts
+from anchorplan.calibration._dynamic_mixture import Mixture, core_responsibility, fit_mixture, latency_profile
 from anchorplan.calibration._dynamic_runs import RunRanges, combine_runs, residuals, static_variance
+from anchorplan.calibration._dynamic_serial import consecutive_pairs, correlation_time, update_interval
 from anchorplan.calibration._dynamic_split import anchor_spread, independent_bins, independent_rho, split_core
 from anchorplan.calibration._fit import Estimate
 from anchorplan.validation._epochs import epoch_labels

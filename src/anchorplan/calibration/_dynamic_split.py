@@ -7,8 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from anchorplan.calibration._dynamic_fit import Mixture, core_responsibility, lag1_correlation
+from anchorplan.calibration._dynamic_mixture import Mixture, core_responsibility
 from anchorplan.calibration._dynamic_runs import RunRanges
+from anchorplan.calibration._dynamic_serial import lag1_correlation
 from anchorplan.models._device import DeviceModel
 
 
@@ -59,7 +60,7 @@ def independent_rho(split: CoreSplit, epoch: np.ndarray, first: np.ndarray, seco
 
     A₁ holds both parts' lag-1 covariance, B₁ the common part's alone. Pairs weighted
     r_i r_j (× the pair's bootstrap weight). The denominator is the model variance, not the
-    sample variance of the pairs (see ``_dynamic_fit.lag1_correlation``).
+    sample variance of the pairs (see ``_dynamic_serial.lag1_correlation``).
     """
     c, r = split.c, split.r
     w = r[first] * r[second] * (1.0 if weights is None else weights)

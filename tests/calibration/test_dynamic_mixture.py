@@ -1,21 +1,11 @@
-"""The pieces of the motion-term fit (calibration._dynamic_fit), against hand computations."""
+"""The residual mixture of the motion-term fit (calibration._dynamic_mixture), against hand computations."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from anchorplan.calibration._dynamic_fit import (
-    block_starts,
-    consecutive_pairs,
-    core_responsibility,
-    correlation_time,
-    fit_mixture,
-    lag1_correlation,
-    pair_weights,
-    update_interval,
-    weights_from_starts,
-)
+from anchorplan.calibration._dynamic_mixture import core_responsibility, fit_mixture
 
 
 def _mixture_sample(n: int, seed: int) -> np.ndarray:
@@ -82,44 +72,3 @@ def test_core_responsibility_is_bayes_rule():
     long = np.where(d > 0, fit.positive_probability / fit.positive_scale * np.exp(-d / fit.positive_scale), 0.0)
     assert r == pytest.approx(core / (core + short + long), rel=1e-9)
     assert r[0] > 0.99 and r[1] < 1e-6
-
-
-def test_pairs_and_update_interval():
-    time = np.array([0.0, 0.01, 0.1, 0.11, 0.2, 0.5])
-    anchor = np.array([0, 1, 0, 1, 0, 0])
-    first, second = consecutive_pairs(time, anchor, 0.15)
-    assert sorted(zip(first.tolist(), second.tolist())) == [(0, 2), (1, 3), (2, 4)]  # 0.2 → 0.5 is a gap
-    assert update_interval(time, anchor) == pytest.approx(0.1)  # gaps 0.1, 0.1, 0.3 (anchor 0), 0.1 (anchor 1)
-
-
-def test_lag1_correlation_by_hand_and_on_an_ar1_series():
-    e = np.array([1.0, -1.0, 1.0, -1.0])
-    assert lag1_correlation(e, 0.0, np.array([0, 1, 2]), np.array([1, 2, 3])) == pytest.approx(-1.0)
-    # With the variance given, the autocovariance is divided by it instead of the sample variance.
-    assert lag1_correlation(e, 0.0, np.array([0, 1, 2]), np.array([1, 2, 3]), variance=2.0) == pytest.approx(-0.5)
-    rng = np.random.default_rng(7)
-    rho, n = 0.8, 50_000
-    x = np.empty(n)
-    x[0] = rng.normal()
-    for i in range(1, n):
-        x[i] = rho * x[i - 1] + np.sqrt(1 - rho**2) * rng.normal()
-    index = np.arange(n - 1)
-    assert lag1_correlation(x, 0.0, index, index + 1) == pytest.approx(rho, abs=0.01)
-
-
-def test_correlation_time_inverts_rho():
-    assert correlation_time(np.exp(-0.1 / 2.0), 0.1) == pytest.approx(2.0)
-    assert correlation_time(-0.2, 0.1) == 0.0
-    assert correlation_time(1.0, 0.1) == np.inf
-
-
-def test_block_weights_by_hand():
-    starts = np.zeros(6)
-    starts[[0, 3]] = 1.0  # blocks of 2 at items 0-1 and 3-4
-    assert weights_from_starts(starts, 2).tolist() == [1, 1, 0, 1, 1, 0]
-    first, second = np.array([0, 1, 3, 0]), np.array([1, 2, 4, 2])
-    # (0, 1) and (3, 4) lie inside a block; (1, 2) straddles two; (0, 2) is longer than a block.
-    assert pair_weights(starts, first, second, 2).tolist() == [1, 0, 1, 0]
-    drawn = block_starts(100, 10, 50, np.random.default_rng(0))
-    assert np.all(drawn.sum(axis=1) == 10) and np.all(drawn[:, 91:] == 0)
-    assert np.all(weights_from_starts(drawn, 10).sum(axis=1) == 100)

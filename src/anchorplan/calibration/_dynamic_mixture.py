@@ -1,4 +1,4 @@
-"""Fitting the motion terms to range residuals of a moving tag: pure functions on arrays.
+"""The residual mixture of a moving tag's ranges, fitted by weighted EM: pure functions on arrays.
 
 A residual is ``e = range − (d(t − L) + bias(d))``: the measured range minus the true distance
 at the stamped time ``t`` less the latency ``L`` [s], less the static bias line. Its model is a
@@ -14,9 +14,7 @@ narrower "tail" is the core's own shoulder), the two differ by less than the cor
 
 Fitted by expectation–maximisation with weights (a block-bootstrap replicate is a weight
 vector, so no array is copied per replicate); the latency by maximising the mixture's
-log-likelihood over a grid of latencies (:func:`latency_profile`). The serial correlation of
-the core residuals: ρ₁ over consecutive ranges of one anchor, τ = −Δt / ln ρ₁ (AR(1) at the
-update interval Δt).
+log-likelihood over a grid of latencies (:func:`latency_profile`).
 """
 
 from __future__ import annotations
@@ -334,97 +332,3 @@ def core_responsibility(residual: np.ndarray, mixture: Mixture, group: np.ndarra
                                  + d / mixture.negative_scale, -np.inf))
     stacked = np.stack(logs)
     return np.exp(stacked[0] - np.logaddexp.reduce(stacked, axis=0))
-
-
-def consecutive_pairs(time: np.ndarray, anchor: np.ndarray, max_gap: float) -> tuple[np.ndarray, np.ndarray]:
-    """Index pairs (i, j) of consecutive ranges of the same anchor at most ``max_gap`` [s] apart.
-
-    ``time`` [s] sorted (non-decreasing), ``anchor`` (n,) int. Returns two (m,) int arrays, i < j.
-    """
-    order = np.lexsort((np.arange(time.size), anchor))  # by anchor, time order kept within
-    same = anchor[order][1:] == anchor[order][:-1]
-    close = np.diff(time[order]) <= max_gap
-    keep = same & close
-    return order[:-1][keep], order[1:][keep]
-
-
-def update_interval(time: np.ndarray, anchor: np.ndarray) -> float:
-    """Median time [s] between consecutive ranges of one anchor: the update interval Δt."""
-    order = np.lexsort((np.arange(time.size), anchor))
-    same = anchor[order][1:] == anchor[order][:-1]
-    gaps = np.diff(time[order])[same]
-    gaps = gaps[gaps > 0]
-    if gaps.size == 0:
-        raise ValueError("no anchor has two ranges at different times: the update interval is unknown")
-    return float(np.median(gaps))
-
-
-def lag1_correlation(
-    residual: np.ndarray,
-    mean: np.ndarray | float,
-    first: np.ndarray,
-    second: np.ndarray,
-    weights: np.ndarray | None = None,
-    variance: float | None = None,
-) -> float:
-    """Lag-1 autocorrelation ρ₁ [-] of residuals over pairs (first, second).
-
-        ρ₁ = Σ w (e_i − μ_i)(e_j − μ_j) / (V Σ w)
-
-    ``mean``: μ [m], one value or one per residual (its anchor's core mean). ``variance`` V
-    [m²]: the core's σ² when given — an outlier that hides in the core adds variance but no
-    covariance (its excess is independent of its neighbours), so the sample variance would
-    bias ρ₁ low by the outliers' share of it; None: the sample variance of the pairs,
-    Σ w ½((e_i − μ_i)² + (e_j − μ_j)²) / Σ w.
-    """
-    w = np.ones(first.size) if weights is None else np.asarray(weights, float)
-    centred = residual - mean
-    a, b = centred[first], centred[second]
-    total = float(np.sum(w))
-    if variance is None:
-        variance = float(np.sum(w * 0.5 * (a * a + b * b))) / total if total > 0 else 0.0
-    return float(np.sum(w * a * b) / (variance * total)) if total > 0 and variance > 0 else float("nan")
-
-
-def correlation_time(rho: float, interval: float) -> float:
-    """τ = −Δt / ln ρ₁ [s]; 0 when ρ₁ ≤ 0 (no correlation at the update interval), inf at ρ₁ ≥ 1."""
-    if not np.isfinite(rho):
-        return float("nan")
-    if rho <= 0.0:
-        return 0.0
-    if rho >= 1.0:
-        return float("inf")
-    return float(-interval / np.log(rho))
-
-
-def pair_weights(starts_count: np.ndarray, first: np.ndarray, second: np.ndarray, block: int) -> np.ndarray:
-    """Weight of each pair in a block replicate: the blocks covering both of its items.
-
-    ``starts_count`` (n,) is how many drawn blocks start at each item; a block starting at s
-    covers s … s + block − 1, so the pair (i, j), i < j, needs j − block + 1 ≤ s ≤ i.
-    """
-    cumulative = np.concatenate([[0.0], np.cumsum(starts_count)])
-    low = np.maximum(second - block + 1, 0)
-    high = first
-    return np.where(high >= low, cumulative[high + 1] - cumulative[low], 0.0)
-
-
-def block_starts(n: int, block: int, n_replicates: int, rng: np.random.Generator) -> np.ndarray:
-    """Start counts per item of moving-block replicates: (n_replicates, n) float array.
-
-    ⌈n / block⌉ blocks per replicate, starts uniform in [0, n − block]; see :func:`weights_from_starts`.
-    """
-    block = int(min(max(block, 1), n))
-    k = -(-n // block)
-    starts = rng.integers(0, n - block + 1, size=(n_replicates, k))
-    counts = np.zeros((n_replicates, n))
-    np.add.at(counts, (np.repeat(np.arange(n_replicates), k), starts.ravel()), 1.0)
-    return counts
-
-
-def weights_from_starts(starts_count: np.ndarray, block: int) -> np.ndarray:
-    """Item weights (…, n) of block replicates: Σ of the start counts over the last ``block`` items."""
-    cumulative = np.cumsum(starts_count, axis=-1)
-    shifted = np.zeros_like(cumulative)
-    shifted[..., block:] = cumulative[..., :-block]
-    return cumulative - shifted

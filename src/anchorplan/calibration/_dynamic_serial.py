@@ -1,0 +1,68 @@
+"""Serial correlation of a moving tag's range errors: consecutive ranges of one anchor, the
+update interval Δt, the lag-1 autocorrelation ρ₁ and the correlation time τ = −Δt / ln ρ₁
+(AR(1) at the update interval)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def consecutive_pairs(time: np.ndarray, anchor: np.ndarray, max_gap: float) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (i, j) of consecutive ranges of the same anchor at most ``max_gap`` [s] apart.
+
+    ``time`` [s] sorted (non-decreasing), ``anchor`` (n,) int. Returns two (m,) int arrays, i < j.
+    """
+    order = np.lexsort((np.arange(time.size), anchor))  # by anchor, time order kept within
+    same = anchor[order][1:] == anchor[order][:-1]
+    close = np.diff(time[order]) <= max_gap
+    keep = same & close
+    return order[:-1][keep], order[1:][keep]
+
+
+def update_interval(time: np.ndarray, anchor: np.ndarray) -> float:
+    """Median time [s] between consecutive ranges of one anchor: the update interval Δt."""
+    order = np.lexsort((np.arange(time.size), anchor))
+    same = anchor[order][1:] == anchor[order][:-1]
+    gaps = np.diff(time[order])[same]
+    gaps = gaps[gaps > 0]
+    if gaps.size == 0:
+        raise ValueError("no anchor has two ranges at different times: the update interval is unknown")
+    return float(np.median(gaps))
+
+
+def lag1_correlation(
+    residual: np.ndarray,
+    mean: np.ndarray | float,
+    first: np.ndarray,
+    second: np.ndarray,
+    weights: np.ndarray | None = None,
+    variance: float | None = None,
+) -> float:
+    """Lag-1 autocorrelation ρ₁ [-] of residuals over pairs (first, second).
+
+        ρ₁ = Σ w (e_i − μ_i)(e_j − μ_j) / (V Σ w)
+
+    ``mean``: μ [m], one value or one per residual (its anchor's core mean). ``variance`` V
+    [m²]: the core's σ² when given — an outlier that hides in the core adds variance but no
+    covariance (its excess is independent of its neighbours), so the sample variance would
+    bias ρ₁ low by the outliers' share of it; None: the sample variance of the pairs,
+    Σ w ½((e_i − μ_i)² + (e_j − μ_j)²) / Σ w.
+    """
+    w = np.ones(first.size) if weights is None else np.asarray(weights, float)
+    centred = residual - mean
+    a, b = centred[first], centred[second]
+    total = float(np.sum(w))
+    if variance is None:
+        variance = float(np.sum(w * 0.5 * (a * a + b * b))) / total if total > 0 else 0.0
+    return float(np.sum(w * a * b) / (variance * total)) if total > 0 and variance > 0 else float("nan")
+
+
+def correlation_time(rho: float, interval: float) -> float:
+    """τ = −Δt / ln ρ₁ [s]; 0 when ρ₁ ≤ 0 (no correlation at the update interval), inf at ρ₁ ≥ 1."""
+    if not np.isfinite(rho):
+        return float("nan")
+    if rho <= 0.0:
+        return 0.0
+    if rho >= 1.0:
+        return float("inf")
+    return float(-interval / np.log(rho))
