@@ -166,6 +166,7 @@ def run_spread_table(results: dict) -> str:
     simulated runs within ±15 % (mean) and ±25 % (p95) of the pooled value is then the chance
     that a perfect model meets the targets on that run.
     """
+    shares: dict[str, list[list[float]]] = {}
     lines = ["| run | device | run means 10–90 % [m] | runs' mean within ±15 % | run p95s 10–90 % [m] | runs' p95 within ±25 % "
              "| measured mean, p95: rank among the runs |", "|---|---|---|---|---|---|---|"]
     for run, variants in results.items():
@@ -177,11 +178,29 @@ def run_spread_table(results: dict) -> str:
             lo_p, hi_p = np.quantile(p95s, [0.1, 0.9])
             in_m = np.mean(np.abs(means / r["simulated_mean"] - 1) <= MEAN_TOLERANCE)
             in_p = np.mean(np.abs(p95s / r["simulated_p95"] - 1) <= P95_TOLERANCE)
+            shares.setdefault(device, [[], []])
+            shares[device][0].append(float(in_m))
+            shares[device][1].append(float(in_p))
             rank_m = np.mean(means < r["measured_mean"])
             rank_p = np.mean(p95s < r["measured_p95"])
             lines.append(f"| {run} | {device} | {lo_m:.2f} … {hi_m:.2f} | {100 * in_m:.0f} % | {lo_p:.2f} … {hi_p:.2f} | "
                          f"{100 * in_p:.0f} % | {100 * rank_m:.0f} %, {100 * rank_p:.0f} % |")
-    return "\n".join(lines) if len(lines) > 2 else ""
+    if len(lines) == 2:
+        return ""
+    lines += ["", "| device | a perfect model's expected runs within ±15 % (mean) | P(≥ 6 of 8) | within ±25 % (p95) | P(≥ 6 of 8) |",
+              "|---|---|---|---|---|"]
+    for device, (in_m, in_p) in shares.items():
+        lines.append(f"| {device} | {sum(in_m):.2f} of {len(in_m)} | {_at_least(in_m, 6):.2f} | {sum(in_p):.2f} of {len(in_p)} "
+                     f"| {_at_least(in_p, 6):.2f} |")
+    return "\n".join(lines)
+
+
+def _at_least(chances: list[float], k: int) -> float:
+    """P(at least k successes) of independent trials with these chances (Poisson-binomial)."""
+    dist = np.array([1.0])
+    for q in chances:
+        dist = np.convolve(dist, [1.0 - q, q])
+    return float(dist[k:].sum())
 
 
 def main(argv: list[str] | None = None) -> int:
