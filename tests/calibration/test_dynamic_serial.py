@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from anchorplan.calibration._dynamic_serial import consecutive_pairs, correlation_time, lag1_correlation, update_interval
+from anchorplan.calibration._dynamic_serial import (
+    chained_pairs,
+    consecutive_pairs,
+    correlation_time,
+    lag1_correlation,
+    update_interval,
+)
 
 
 def test_pairs_and_update_interval():
@@ -35,3 +41,11 @@ def test_correlation_time_inverts_rho():
     assert correlation_time(np.exp(-0.1 / 2.0), 0.1) == pytest.approx(2.0)
     assert correlation_time(-0.2, 0.1) == 0.0
     assert correlation_time(1.0, 0.1) == np.inf
+
+
+def test_chained_pairs_are_two_steps_of_one_anchor():
+    time = np.array([0.0, 0.01, 0.1, 0.11, 0.2, 0.21, 0.5])
+    anchor = np.array([0, 1, 0, 1, 0, 1, 0])
+    first, second = consecutive_pairs(time, anchor, 0.15)  # (0,2) (2,4) (1,3) (3,5); 0.2 → 0.5 is a gap
+    i, k = chained_pairs(first, second, time.size)
+    assert sorted(zip(i.tolist(), k.tolist())) == [(0, 4), (1, 5)]

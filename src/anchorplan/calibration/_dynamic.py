@@ -24,17 +24,18 @@ bootstrap blocks :mod:`._dynamic_blocks`):
   error of the truth projects nearly equally onto every range and moves the position little
   — and the independent part σ_ind; σ_in_motion = √max(σ_ind² − v_static, 0), v_static the
   static σ(d)² of the same ranges (:func:`~._dynamic_runs.static_variance`); σ_ind also per distance bin;
-* correlation time τ [s] = −Δt / ln ρ₁, ρ₁ the lag-1 autocorrelation of the independent
-  part over consecutive ranges of one anchor ≤ 1.5 Δt apart (:func:`~._dynamic_split.independent_rho`), Δt the update
-  interval (median such gap).
+* correlation time τ [s] = −Δt / ln ρ, ρ = γ₂ / γ₁ the AR(1) coefficient of the independent
+  part from its autocovariances at one and two update intervals (consecutive ranges of one
+  anchor ≤ 1.5 Δt apart, :func:`~._dynamic_split.independent_rho`), Δt the update interval
+  (median such gap).
 
 Intervals: moving-block bootstrap over the ranges in time order (errors are serially
 correlated, so resampling single ranges would be far too narrow). Blocks last
 ``max(block_factor × τ̂, min_block)`` seconds; each replicate repeats the whole fit — latency
 by Gauss–Newton steps from L̂ with the mixture refitted (EM warm-started from the full-data
-fit), ρ₁ on the pairs inside the replicate's blocks — and the interval is the
-percentile interval of the replicates, widened for the small number of blocks in a run
-(``_interval``).
+fit), ρ on the pairs inside the replicate's blocks — and the interval is a normal interval
+about the estimate with the replicates' standard deviation and a t quantile for the few
+blocks of a run, in ln θ for the tails, through ρ for τ (:mod:`._dynamic_intervals`).
 """
 
 from __future__ import annotations
@@ -45,9 +46,10 @@ from typing import Any, Sequence
 import numpy as np
 
 from anchorplan.calibration._dynamic_blocks import block_starts, pair_weights, weights_from_starts
+from anchorplan.calibration._dynamic_intervals import motion_intervals
 from anchorplan.calibration._dynamic_mixture import Mixture, core_responsibility, fit_mixture, latency_profile
 from anchorplan.calibration._dynamic_runs import RunRanges, combine_runs, residuals, static_variance
-from anchorplan.calibration._dynamic_serial import consecutive_pairs, correlation_time, update_interval
+from anchorplan.calibration._dynamic_serial import chained_pairs, consecutive_pairs, correlation_time, update_interval
 from anchorplan.calibration._dynamic_split import anchor_spread, independent_bins, independent_rho, split_core
 from anchorplan.calibration._fit import Estimate
 from anchorplan.validation._epochs import epoch_labels
@@ -76,7 +78,7 @@ _BOOT_TOLERANCE = 1e-8
 class MotionFit:
     """Motion terms fitted to one run (or the runs of one condition), with intervals.
 
-    Every :class:`Estimate` holds the value and its block-bootstrap percentile interval at
+    Every :class:`Estimate` holds the value and its block-bootstrap interval at
     ``confidence``. Units: latency, correlation_time, update_interval [s]; mean, anchor_spread,
     sigma, sigma_in_motion, scales [m]; probabilities, rho [-]. ``mean`` is the core mean of
     the residuals (the bias in motion beyond the static line), ``anchor_spread`` the standard
@@ -222,10 +224,6 @@ def _warm_mixture(e: np.ndarray, group: np.ndarray, weights: np.ndarray, start: 
                        tolerance=_BOOT_TOLERANCE)
 
 
-SIGNED = frozenset({"latency", "mean"})
-"""Terms that may be negative; the others' intervals stop at 0."""
-
-
 FAR_TAIL = 10.0
 """Outliers are counted beyond this many core σ from their anchor's core mean [-]."""
 
@@ -253,35 +251,6 @@ def _far_tails(c: np.ndarray, sigma: float, weights: np.ndarray | None) -> dict[
         out[f"{side}_probability"] = float(min(n / total * np.exp(threshold / scale), 1.0))
         out[f"{side}_scale"] = scale
     return out
-
-
-def _interval(value: float, values: np.ndarray, confidence: float, n_blocks: int, signed: bool) -> tuple[float, float]:
-    """Percentile interval of the replicates, widened for the few blocks a run holds.
-
-    The spread of block-bootstrap replicates estimates the estimator's spread from only
-    k = n / block independent-ish blocks, like a standard deviation from k values with
-    k − 1 degrees of freedom; each side of the percentile interval is therefore stretched
-    about the estimate by f = t_(k−1) √(k/(k−1)) / z (t, z the two-sided quantiles at
-    ``confidence``; f → 1 for long runs; 1.17 for k = 12). Without that the 95 % intervals
-    covered the truth of synthetic runs (120 s, τ = 1 s, k = 12) in 80–90 % of trials
-    (``benchmarks/dynamic_fit_recovery.py``). An infinite τ (ρ₁ ≥ 1) is a valid, largest value.
-    """
-    from scipy import stats
-
-    known = values[~np.isnan(values)]
-    if known.size == 0 or np.isnan(value):
-        return float("nan"), float("nan")
-    tail = 0.5 * (1.0 - confidence)
-    low, high = np.quantile(known, [tail, 1.0 - tail], method="inverted_cdf")
-    if not np.isfinite(value):
-        return float(low), float("inf")
-    k = max(int(n_blocks), 2)
-    factor = float(stats.t.ppf(1.0 - tail, k - 1) * np.sqrt(k / (k - 1)) / stats.norm.ppf(1.0 - tail))
-    low = value - factor * max(value - low, 0.0)
-    high = value + factor * max(high - value, 0.0) if np.isfinite(high) else high
-    if not signed:
-        low = max(low, 0.0)
-    return float(low), float(high)
 
 
 def fit_motion(
@@ -314,7 +283,7 @@ def fit_motion(
     block_length : float [s] or None
         Bootstrap block duration; None: max(BLOCK_FACTOR × τ̂, MIN_BLOCK).
     confidence : float
-        Level of the percentile intervals.
+        Level of the intervals.
     tails : {"both", "positive", "negative", "none"}
     bias_mode : {"per-pair", "per-measurement"}
         How the simulation draws the accuracy term (:func:`~._dynamic_runs.static_variance`).
@@ -340,16 +309,18 @@ def fit_motion(
     latency, mixture, loglik = _point_fit(sub, device, grid, tails)
     interval = update_interval(sub.time, sub.anchor)
     first, second = consecutive_pairs(sub.time, sub.anchor, PAIR_GAP * interval)
+    first2, second2 = chained_pairs(first, second, sub.time.size)
     v_static = static_variance(sub, device, bias_mode)
     epoch = epoch_labels(TimedRanges(sub.time, sub.anchor, sub.range), sub.anchors.shape[0], epoch_window)
 
-    def summary(lat: float, e: np.ndarray, mix: Mixture, weights: np.ndarray | None, pair_w: np.ndarray | None) -> dict[str, float]:
+    def summary(lat: float, e: np.ndarray, mix: Mixture, weights: np.ndarray | None,
+                pair_w: tuple[np.ndarray, np.ndarray] | None) -> dict[str, float]:
         split = split_core(e, sub.anchor, epoch, mix, weights)
         independent = split.independent
-        rho = independent_rho(split, epoch, first, second, pair_w)
+        rho = independent_rho(split, epoch, (first, second), (first2, second2), pair_w)
         return {
             "latency": lat, "mean": mix.mean, "anchor_spread": anchor_spread(mix, sub.anchor, weights),
-            "sigma": mix.sigma, "sigma_common": float(np.sqrt(split.common)),
+            "sigma": mix.sigma, "sigma_common": float(np.sqrt(max(split.common, 0.0))),
             "sigma_independent": float(np.sqrt(independent)),
             "sigma_in_motion": float(np.sqrt(max(independent - v_static, 0.0))),
             **_far_tails(split.c, mix.sigma, weights),
@@ -371,10 +342,12 @@ def fit_motion(
         for r in range(n_replicates):
             w = weights_from_starts(starts[r], block)
             lat, e, mix = _replicate_latency(sub, device, latency, w, start, tails, (first_l, last_l))
-            for k, v in summary(lat, e, mix, w, pair_weights(starts[r], first, second, block)).items():
+            pair_w = (pair_weights(starts[r], first, second, block), pair_weights(starts[r], first2, second2, block))
+            for k, v in summary(lat, e, mix, w, pair_w).items():
                 replicates[k][r] = v
     n_blocks = -(-n // block)
-    estimates = {k: Estimate(v, *_interval(v, replicates[k], confidence, n_blocks, k in SIGNED)) for k, v in values.items()}
+    bounds = motion_intervals(values, replicates, confidence, n_blocks, interval)
+    estimates = {k: Estimate(v, *bounds[k]) for k, v in values.items()}
     return MotionFit(
         **estimates, update_interval=interval, static_sigma=float(np.sqrt(v_static)), n_ranges=int(n),
         duration=duration, block_length=float(block * duration / max(n, 1)), n_replicates=int(n_replicates),

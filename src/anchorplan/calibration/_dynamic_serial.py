@@ -19,6 +19,18 @@ def consecutive_pairs(time: np.ndarray, anchor: np.ndarray, max_gap: float) -> t
     return order[:-1][keep], order[1:][keep]
 
 
+def chained_pairs(first: np.ndarray, second: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (i, k) two steps apart: (i, j) and (j, k) both among the pairs (first, second).
+
+    ``first``, ``second``: (m,) int pairs of :func:`consecutive_pairs` over ``n`` items. Returns
+    two int arrays, i < k: the lag-2 pairs of the same anchor (a gap breaks the chain).
+    """
+    following = np.full(n, -1, dtype=np.int64)
+    following[first] = second
+    chained = following[second] >= 0
+    return first[chained], following[second[chained]]
+
+
 def update_interval(time: np.ndarray, anchor: np.ndarray) -> float:
     """Median time [s] between consecutive ranges of one anchor: the update interval Δt."""
     order = np.lexsort((np.arange(time.size), anchor))

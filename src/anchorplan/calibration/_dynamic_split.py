@@ -21,7 +21,7 @@ class CoreSplit:
     r: np.ndarray  # posterior core probability [-]
     epoch_sum: np.ndarray  # Σ r c per epoch [m]
     epoch_weight: np.ndarray  # Σ r per epoch [-]
-    common: float  # σ_cm² [m²]
+    common: float  # σ_cm² [m²], the moment estimate: negative when the noise says so
     independent: float  # σ_ind² [m²]
 
 
@@ -38,6 +38,13 @@ def split_core(e: np.ndarray, anchor: np.ndarray, epoch: np.ndarray, mixture: Mi
     cluster and a far tag projects nearly equally onto all ranges — moves the position little,
     unlike independent range errors, which the geometry amplifies. Cross-products are not
     inflated by an outlier hiding in the core (its excess is independent of the other anchors).
+
+    σ_cm² is the moment estimate itself, not clipped at 0 (only at σ²): with no common part
+    it is negative half the time, and clipping it would bias σ_ind² low and make σ_ind and ρ₁
+    kinks of the data at exactly that point — where the block bootstrap's spread then no
+    longer follows the estimator's (on synthetic runs without a common part, ρ₁'s bootstrap
+    sd was half as large in the runs whose σ_cm² came out positive, and the intervals of τ
+    covered in 85 %). ``sigma_common`` reports √max(σ_cm², 0).
     """
     w = np.ones(e.size) if weights is None else weights
     r = core_responsibility(e, mixture, anchor)
@@ -48,31 +55,50 @@ def split_core(e: np.ndarray, anchor: np.ndarray, epoch: np.ndarray, mixture: Mi
     # Each range i against the other core ranges of its epoch, weighted by i's bootstrap weight.
     cross = float(np.sum(w * r * c * (epoch_sum[epoch] - r * c)))
     pairs = float(np.sum(w * r * (epoch_weight[epoch] - r)))
-    common = max(cross / pairs, 0.0) if pairs > 0 else 0.0
-    common = min(common, mixture.sigma**2)
+    common = min(cross / pairs, mixture.sigma**2) if pairs > 0 else 0.0
     return CoreSplit(c, r, epoch_sum, epoch_weight, common, mixture.sigma**2 - common)
 
 
-def independent_rho(split: CoreSplit, epoch: np.ndarray, first: np.ndarray, second: np.ndarray, weights: np.ndarray | None = None) -> float:
-    """ρ₁ of the independent part over consecutive pairs (i, j) of an anchor.
+def independent_covariance(split: CoreSplit, epoch: np.ndarray, first: np.ndarray, second: np.ndarray,
+                           weights: np.ndarray | None = None) -> float:
+    """Autocovariance [m²] of the independent part over pairs (i, j) of an anchor (one lag).
 
-        ρ₁ = (A₁ − B₁) / σ_ind²,   A₁ = ⟨c_i c_j⟩,   B₁ = ⟨c_i c_k⟩ over the other anchors k of j's epoch
+        γ = A − B,   A = ⟨c_i c_j⟩,   B = ⟨c_i c_k⟩ over the other anchors k of j's epoch
 
-    A₁ holds both parts' lag-1 covariance, B₁ the common part's alone. Pairs weighted
-    r_i r_j (× the pair's bootstrap weight). The denominator is the model variance, not the
-    sample variance of the pairs (see ``_dynamic_serial.lag1_correlation``).
+    A holds both parts' covariance at the pairs' lag, B the common part's alone. A pairs
+    weighted r_i r_j, B r_i r_k (× the pair's bootstrap weight); NaN without a weighted pair.
     """
     c, r = split.c, split.r
     w = r[first] * r[second] * (1.0 if weights is None else weights)
-    if not np.any(w > 0) or split.independent <= 0:
+    if not np.any(w > 0):
         return float("nan")
-    a1 = lag1_correlation(c, 0.0, first, second, w, 1.0)
+    a = lag1_correlation(c, 0.0, first, second, w, 1.0)
     others = split.epoch_sum[epoch[second]] - r[second] * c[second]
     other_weight = split.epoch_weight[epoch[second]] - r[second]
     pair_w = r[first] * (1.0 if weights is None else weights)
     denominator = float(np.sum(pair_w * other_weight))
-    b1 = float(np.sum(pair_w * c[first] * others) / denominator) if denominator > 0 else 0.0
-    return (a1 - b1) / split.independent
+    b = float(np.sum(pair_w * c[first] * others) / denominator) if denominator > 0 else 0.0
+    return a - b
+
+
+def independent_rho(split: CoreSplit, epoch: np.ndarray, lag1: tuple[np.ndarray, np.ndarray],
+                    lag2: tuple[np.ndarray, np.ndarray], weights: tuple[np.ndarray, np.ndarray] | None = None) -> float:
+    """AR(1) coefficient ρ [-] of the independent part per update interval: ρ = γ₂ / γ₁.
+
+    γ₁, γ₂ the autocovariances at one and two update intervals (:func:`independent_covariance`;
+    ``lag1``, ``lag2`` their pairs, ``weights`` the pairs' bootstrap weights). For an AR(1)
+    process γ_k = σ² ρ^k, and white additions — outliers with an excess small enough to pass
+    for core ranges, a Gaussian core's shoulders down-weighted by the tail — add to the
+    variance but to no γ_k (k ≥ 1): γ₁ / σ² is biased low by them (ρ 0.889 for 0.905 on the
+    synthetic runs of ``benchmarks/dynamic_fit_recovery.py``, τ 15 % short), γ₂ / γ₁ is not.
+    0 when γ₁ ≤ 0 (no correlation at the update interval).
+    """
+    w1, w2 = (None, None) if weights is None else weights
+    g1 = independent_covariance(split, epoch, *lag1, w1)
+    g2 = independent_covariance(split, epoch, *lag2, w2)
+    if not (np.isfinite(g1) and np.isfinite(g2)):
+        return float("nan")
+    return float(g2 / g1) if g1 > 0 else 0.0
 
 
 MIN_BIN_RANGES = 200
@@ -97,7 +123,7 @@ def independent_bins(data: RunRanges, device: DeviceModel, latency: float, e: np
         # cross-products of its ranges with the other anchors of their epochs.
         others = split.epoch_sum[epoch[use]] - r * c
         partners = float(np.sum(r * (split.epoch_weight[epoch[use]] - r)))
-        common = max(float(np.sum(r * c * others)) / partners, 0.0) if partners > 0 else split.common
+        common = max(float(np.sum(r * c * others)) / partners if partners > 0 else split.common, 0.0)
         values.append(float(np.sqrt(max(np.sum(r * c * c) / weight - common, 0.0))) if weight > 0 else float("nan"))
     # A bin with too few ranges borrows from the nearest bin with enough (the scatter changes
     # with distance: the run's overall value would misstate the far bins, which the geometry

@@ -1,0 +1,50 @@
+"""The split of the core and the independent part's AR(1) coefficient (calibration._dynamic_split)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from anchorplan.calibration._dynamic_mixture import fit_mixture
+from anchorplan.calibration._dynamic_serial import chained_pairs, consecutive_pairs, lag1_correlation
+from anchorplan.calibration._dynamic_split import independent_rho, split_core
+
+
+def _ar1_with_white_spikes(n_epochs: int, n_anchors: int, rho: float, seed: int) -> tuple[np.ndarray, ...]:
+    rng = np.random.default_rng(seed)
+    x = np.empty((n_epochs, n_anchors))
+    x[0] = rng.normal(size=n_anchors)
+    for e in range(1, n_epochs):
+        x[e] = rho * x[e - 1] + np.sqrt(1 - rho**2) * rng.normal(size=n_anchors)
+    # 2 % of the ranges get an independent excess small enough to pass for core ranges.
+    spikes = (rng.random(x.shape) < 0.02) * rng.uniform(-2.0, 2.0, x.shape)
+    e = 0.05 * (x + spikes).ravel()
+    time = np.repeat(np.arange(n_epochs) * 0.1, n_anchors)
+    anchor = np.tile(np.arange(n_anchors), n_epochs)
+    epoch = np.repeat(np.arange(n_epochs), n_anchors)
+    return e, time, anchor, epoch
+
+
+def test_rho_is_the_ar1_coefficient_despite_white_additions():
+    e, time, anchor, epoch = _ar1_with_white_spikes(20_000, 3, 0.8, 1)
+    mix = fit_mixture(e, group=anchor, tails="none")
+    split = split_core(e, anchor, epoch, mix, None)
+    lag1 = consecutive_pairs(time, anchor, 0.15)
+    lag2 = chained_pairs(*lag1, e.size)
+    # The spikes add 0.02 × 4/3 (the variance of U(−2, 2)) to the unit variance but nothing to
+    # the autocovariances: the lag-1 correlation is 0.8 / 1.027, γ₂ / γ₁ stays 0.8.
+    assert lag1_correlation(e, 0.0, *lag1) == pytest.approx(0.8 / (1 + 0.02 * 4 / 3), abs=0.01)
+    assert independent_rho(split, epoch, lag1, lag2) == pytest.approx(0.8, abs=0.01)
+
+
+def test_the_common_variance_is_not_clipped_at_zero():
+    # Independent anchors: the cross-products within epochs are noise about 0, negative about
+    # half the time; σ_ind² = σ² − σ_cm² then exceeds σ² (an unbiased moment estimate).
+    values = []
+    for seed in range(6):
+        e, time, anchor, epoch = _ar1_with_white_spikes(500, 4, 0.5, seed)
+        mix = fit_mixture(e, group=anchor, tails="none")
+        split = split_core(e, anchor, epoch, mix, None)
+        assert split.independent == pytest.approx(mix.sigma**2 - split.common, rel=1e-12)
+        values.append(split.common)
+    assert min(values) < 0 < max(values)
