@@ -36,9 +36,12 @@ def test_residuals_at_the_true_latency_have_no_radial_speed_term():
 
 def test_fit_recovers_the_kernel_terms_within_their_intervals():
     """The fast CI version of benchmarks/dynamic_fit_recovery.py (which counts the coverage of
-    the 95 % intervals over 40 trials): 3 seeded runs of 120 s; every interval, widened by its
-    width on each side, covers the truth, and none is degenerate or wider than 4 × the value."""
-    for seed in range(3):
+    the 95 % intervals over 100 trials): 8 seeded runs of 120 s, 40 replicates each; every
+    term's interval covers the truth in at least 7 of the 8 (P = 0.94 for a true 95 %
+    interval, 0.66 for an 85 % one), none is degenerate or wider than 4 × the value, and
+    the intervals are centred on their estimates."""
+    covered = dict.fromkeys(TRUTH, 0)
+    for seed in range(8):
         fit = fit_motion(synthetic_run(_device(), duration=120.0, seed=seed), _device(), n_replicates=40, tails="positive",
                          seed=seed)
         estimates = {"latency": fit.latency, "sigma_in_motion": fit.sigma_in_motion,
@@ -47,12 +50,12 @@ def test_fit_recovers_the_kernel_terms_within_their_intervals():
         for name, estimate in estimates.items():
             width = estimate.high - estimate.low
             assert 0 < width < 4 * TRUTH[name], (seed, name, estimate)
-            # The 95 % interval widened by its width each side (about ±4 bootstrap sd) covers the
-            # truth: a coarse check of bias and of the interval's scale on three runs.
-            assert estimate.low - width <= TRUTH[name] <= estimate.high + width, (seed, name, estimate)
-            assert estimate.low <= estimate.value <= estimate.high
+            assert estimate.low < estimate.value < estimate.high
+            covered[name] += estimate.low <= TRUTH[name] <= estimate.high
+        assert fit.latency.value - fit.latency.low == pytest.approx(fit.latency.high - fit.latency.value)
         assert fit.mean.value == pytest.approx(0.0, abs=0.03)  # the static bias line is the kernel's
         assert fit.update_interval == pytest.approx(0.1)
+    assert all(n >= 7 for n in covered.values()), covered
 
 
 def test_latency_off_means_a_latency_near_zero():

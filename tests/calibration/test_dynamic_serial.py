@@ -10,6 +10,7 @@ from anchorplan.calibration._dynamic_serial import (
     consecutive_pairs,
     correlation_time,
     lag1_correlation,
+    mean_variance_share,
     update_interval,
 )
 
@@ -49,3 +50,10 @@ def test_chained_pairs_are_two_steps_of_one_anchor():
     first, second = consecutive_pairs(time, anchor, 0.15)  # (0,2) (2,4) (1,3) (3,5); 0.2 → 0.5 is a gap
     i, k = chained_pairs(first, second, time.size)
     assert sorted(zip(i.tolist(), k.tolist())) == [(0, 4), (1, 5)]
+
+
+def test_mean_variance_share_is_the_double_sum():
+    for n, rho in ((1, 0.7), (5, 0.0), (50, 0.9), (400, 0.5)):
+        lags = np.abs(np.subtract.outer(np.arange(n), np.arange(n)))
+        assert mean_variance_share(n, rho) == pytest.approx(np.sum(rho**lags) / n**2, rel=1e-10)
+    assert mean_variance_share(10, -0.3) == pytest.approx(0.1)  # ρ ≤ 0 is taken as 0

@@ -7,7 +7,7 @@ import pytest
 
 from anchorplan.calibration._dynamic_mixture import fit_mixture
 from anchorplan.calibration._dynamic_serial import chained_pairs, consecutive_pairs, lag1_correlation
-from anchorplan.calibration._dynamic_split import independent_rho, split_core
+from anchorplan.calibration._dynamic_split import independent_rho, independent_variance, split_core
 
 
 def _ar1_with_white_spikes(n_epochs: int, n_anchors: int, rho: float, seed: int) -> tuple[np.ndarray, ...]:
@@ -37,6 +37,11 @@ def test_rho_is_the_ar1_coefficient_despite_white_additions():
     assert independent_rho(split, epoch, lag1, lag2) == pytest.approx(0.8, abs=0.01)
 
 
+def test_independent_variance_by_hand():
+    assert independent_variance(4.0, 1.0) == 3.0
+    assert independent_variance(4.0, -1.0, 0.2) == pytest.approx(4.0 / 0.8 + 1.0)
+
+
 def test_the_common_variance_is_not_clipped_at_zero():
     # Independent anchors: the cross-products within epochs are noise about 0, negative about
     # half the time; σ_ind² = σ² − σ_cm² then exceeds σ² (an unbiased moment estimate).
@@ -45,6 +50,6 @@ def test_the_common_variance_is_not_clipped_at_zero():
         e, time, anchor, epoch = _ar1_with_white_spikes(500, 4, 0.5, seed)
         mix = fit_mixture(e, group=anchor, tails="none")
         split = split_core(e, anchor, epoch, mix, None)
-        assert split.independent == pytest.approx(mix.sigma**2 - split.common, rel=1e-12)
+        assert independent_variance(mix.sigma**2, split.common) > mix.sigma**2 or split.common >= 0
         values.append(split.common)
     assert min(values) < 0 < max(values)

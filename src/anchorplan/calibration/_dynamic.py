@@ -49,8 +49,20 @@ from anchorplan.calibration._dynamic_blocks import block_starts, pair_weights, w
 from anchorplan.calibration._dynamic_intervals import motion_intervals
 from anchorplan.calibration._dynamic_mixture import Mixture, core_responsibility, fit_mixture, latency_profile
 from anchorplan.calibration._dynamic_runs import RunRanges, combine_runs, residuals, static_variance
-from anchorplan.calibration._dynamic_serial import chained_pairs, consecutive_pairs, correlation_time, update_interval
-from anchorplan.calibration._dynamic_split import anchor_spread, independent_bins, independent_rho, split_core
+from anchorplan.calibration._dynamic_serial import (
+    chained_pairs,
+    consecutive_pairs,
+    correlation_time,
+    mean_variance_share,
+    update_interval,
+)
+from anchorplan.calibration._dynamic_split import (
+    anchor_spread,
+    independent_bins,
+    independent_rho,
+    independent_variance,
+    split_core,
+)
 from anchorplan.calibration._fit import Estimate
 from anchorplan.validation._epochs import epoch_labels
 from anchorplan.validation._measured import TimedRanges
@@ -312,12 +324,19 @@ def fit_motion(
     first2, second2 = chained_pairs(first, second, sub.time.size)
     v_static = static_variance(sub, device, bias_mode)
     epoch = epoch_labels(TimedRanges(sub.time, sub.anchor, sub.range), sub.anchors.shape[0], epoch_window)
+    n_group = np.bincount(sub.anchor)
+    n_group = n_group[n_group > 0]
+
+    def centring(rho: float) -> float:
+        # σ² is the scatter about each anchor's fitted mean, short by Var(μ̂_k): serially
+        # correlated ranges make that share about (1 + ρ)/(1 − ρ) times 1/n_k; undone.
+        return float(np.sum(n_group * mean_variance_share(n_group, rho)) / np.sum(n_group))
 
     def summary(lat: float, e: np.ndarray, mix: Mixture, weights: np.ndarray | None,
                 pair_w: tuple[np.ndarray, np.ndarray] | None) -> dict[str, float]:
         split = split_core(e, sub.anchor, epoch, mix, weights)
-        independent = split.independent
         rho = independent_rho(split, epoch, (first, second), (first2, second2), pair_w)
+        independent = independent_variance(mix.sigma**2, split.common, centring(rho))
         return {
             "latency": lat, "mean": mix.mean, "anchor_spread": anchor_spread(mix, sub.anchor, weights),
             "sigma": mix.sigma, "sigma_common": float(np.sqrt(max(split.common, 0.0))),
@@ -329,7 +348,7 @@ def fit_motion(
 
     e_hat = residuals(sub, device, latency)[0]
     values = summary(latency, e_hat, mixture, None, None)
-    bins = independent_bins(sub, device, latency, e_hat, epoch, mixture)
+    bins = independent_bins(sub, device, latency, e_hat, epoch, mixture, centring(values["rho"]))
     tau = values["correlation_time"]
     duration = float(sub.time[-1] - sub.time[0])
     n = sub.time.size

@@ -78,3 +78,16 @@ def correlation_time(rho: float, interval: float) -> float:
     if rho >= 1.0:
         return float("inf")
     return float(-interval / np.log(rho))
+
+
+def mean_variance_share(n: np.ndarray | int, rho: float) -> np.ndarray:
+    """Var(x̄) / σ² [-] of the mean of n consecutive steps of an AR(1) process with coefficient ρ:
+
+        Var(x̄) / σ² = (1/n²) Σ_ij ρ^|i−j| = [(1 + ρ)/(1 − ρ) − 2ρ (1 − ρⁿ) / (n (1 − ρ)²)] / n
+
+    (1/n for ρ = 0). The variance about a fitted mean is short by this share of σ²: with
+    n = 1200 ranges of an anchor and ρ = 0.9 by 1.6 %. ρ is taken in [0, 0.999].
+    """
+    n = np.maximum(np.asarray(n, float), 1.0)
+    r = float(min(max(rho, 0.0), 0.999)) if np.isfinite(rho) else 0.0
+    return ((1 + r) / (1 - r) - 2 * r * (1 - r**n) / (n * (1 - r) ** 2)) / n

@@ -1,5 +1,5 @@
 """The core residuals of a moving tag split into a part common to an epoch's anchors and an
-independent part, with the independent part's lag-1 autocorrelation and its σ by distance."""
+independent part, with the independent part's AR(1) coefficient and its σ by distance."""
 
 from __future__ import annotations
 
@@ -22,11 +22,10 @@ class CoreSplit:
     epoch_sum: np.ndarray  # Σ r c per epoch [m]
     epoch_weight: np.ndarray  # Σ r per epoch [-]
     common: float  # σ_cm² [m²], the moment estimate: negative when the noise says so
-    independent: float  # σ_ind² [m²]
 
 
 def split_core(e: np.ndarray, anchor: np.ndarray, epoch: np.ndarray, mixture: Mixture, weights: np.ndarray | None) -> CoreSplit:
-    """σ_cm² and σ_ind² of the core, from cross-products within epochs.
+    """σ_cm² of the core, from cross-products within epochs (σ_ind²: :func:`independent_variance`).
 
     With c_i = e_i − μ_(anchor i) and r_i the posterior core probability, the covariance of
     two different anchors' c in one epoch is the common part's variance,
@@ -56,7 +55,14 @@ def split_core(e: np.ndarray, anchor: np.ndarray, epoch: np.ndarray, mixture: Mi
     cross = float(np.sum(w * r * c * (epoch_sum[epoch] - r * c)))
     pairs = float(np.sum(w * r * (epoch_weight[epoch] - r)))
     common = min(cross / pairs, mixture.sigma**2) if pairs > 0 else 0.0
-    return CoreSplit(c, r, epoch_sum, epoch_weight, common, mixture.sigma**2 - common)
+    return CoreSplit(c, r, epoch_sum, epoch_weight, common)
+
+
+def independent_variance(sigma2: float, common: float, centring: float = 0.0) -> float:
+    """σ_ind² = σ² / (1 − f) − σ_cm² [m²]: ``sigma2`` σ² [m²] the core variance about the
+    anchors' fitted means, short by the share f = ``centring`` [-] that the means take
+    (:func:`~._dynamic_serial.mean_variance_share`); ``common`` σ_cm² [m²]."""
+    return sigma2 / (1.0 - centring) - common
 
 
 def independent_covariance(split: CoreSplit, epoch: np.ndarray, first: np.ndarray, second: np.ndarray,
@@ -106,9 +112,11 @@ MIN_BIN_RANGES = 200
 
 
 def independent_bins(data: RunRanges, device: DeviceModel, latency: float, e: np.ndarray, epoch: np.ndarray,
-                      mixture: Mixture) -> tuple[tuple[float, float, int, float], ...]:
+                      mixture: Mixture, centring: float = 0.0) -> tuple[tuple[float, float, int, float], ...]:
     """σ_ind [m] per distance bin of the device (the last bin takes the ranges beyond it):
-    the bin's core σ² less its own common part, both as in :func:`split_core`."""
+    the bin's core σ² / (1 − ``centring``) less its own common part, both as in
+    :func:`split_core`; ``centring`` [-] the share of σ² lost to the fitted anchor means
+    (:func:`~._dynamic_serial.mean_variance_share`)."""
     split = split_core(e, data.anchor, epoch, mixture, None)
     distance = data.distances(latency)[0]
     edges = device.sigma_bin_edges
@@ -123,8 +131,9 @@ def independent_bins(data: RunRanges, device: DeviceModel, latency: float, e: np
         # cross-products of its ranges with the other anchors of their epochs.
         others = split.epoch_sum[epoch[use]] - r * c
         partners = float(np.sum(r * (split.epoch_weight[epoch[use]] - r)))
-        common = max(float(np.sum(r * c * others)) / partners if partners > 0 else split.common, 0.0)
-        values.append(float(np.sqrt(max(np.sum(r * c * c) / weight - common, 0.0))) if weight > 0 else float("nan"))
+        common = float(np.sum(r * c * others)) / partners if partners > 0 else split.common
+        values.append(float(np.sqrt(max(independent_variance(np.sum(r * c * c) / weight, common, centring), 0.0)))
+                      if weight > 0 else float("nan"))
     # A bin with too few ranges borrows from the nearest bin with enough (the scatter changes
     # with distance: the run's overall value would misstate the far bins, which the geometry
     # multiplies most); none with enough: the overall value.
@@ -136,7 +145,7 @@ def independent_bins(data: RunRanges, device: DeviceModel, latency: float, e: np
         elif good:
             value = values[min(good, key=lambda g: (abs(g - b), g))]
         else:
-            value = float(np.sqrt(split.independent))
+            value = float(np.sqrt(max(independent_variance(mixture.sigma**2, split.common, centring), 0.0)))
         out.append((float(edges[b]), float(edges[b + 1]), counts[b], value))
     return tuple(out)
 
