@@ -19,6 +19,18 @@ def consecutive_pairs(time: np.ndarray, anchor: np.ndarray, max_gap: float) -> t
     return order[:-1][keep], order[1:][keep]
 
 
+def chained_pairs(first: np.ndarray, second: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (i, k) two steps apart: (i, j) and (j, k) both among the pairs (first, second).
+
+    ``first``, ``second``: (m,) int pairs of :func:`consecutive_pairs` over ``n`` items. Returns
+    two int arrays, i < k: the lag-2 pairs of the same anchor (a gap breaks the chain).
+    """
+    following = np.full(n, -1, dtype=np.int64)
+    following[first] = second
+    chained = following[second] >= 0
+    return first[chained], following[second[chained]]
+
+
 def update_interval(time: np.ndarray, anchor: np.ndarray) -> float:
     """Median time [s] between consecutive ranges of one anchor: the update interval Δt."""
     order = np.lexsort((np.arange(time.size), anchor))
@@ -66,3 +78,16 @@ def correlation_time(rho: float, interval: float) -> float:
     if rho >= 1.0:
         return float("inf")
     return float(-interval / np.log(rho))
+
+
+def mean_variance_share(n: np.ndarray | int, rho: float) -> np.ndarray:
+    """Var(x̄) / σ² [-] of the mean of n consecutive steps of an AR(1) process with coefficient ρ:
+
+        Var(x̄) / σ² = (1/n²) Σ_ij ρ^|i−j| = [(1 + ρ)/(1 − ρ) − 2ρ (1 − ρⁿ) / (n (1 − ρ)²)] / n
+
+    (1/n for ρ = 0). The variance about a fitted mean is short by this share of σ²: with
+    n = 1200 ranges of an anchor and ρ = 0.9 by 1.6 %. ρ is taken in [0, 0.999].
+    """
+    n = np.maximum(np.asarray(n, float), 1.0)
+    r = float(min(max(rho, 0.0), 0.999)) if np.isfinite(rho) else 0.0
+    return ((1 + r) / (1 - r) - 2 * r * (1 - r**n) / (n * (1 - r) ** 2)) / n
