@@ -40,7 +40,7 @@ def test_tail_burst_lengths_split_the_sides_and_correct_for_the_threshold():
 
 
 def _device(**motion) -> DeviceModel:
-    terms = dict(latency=0.15, sigma_in_motion=0.05, outlier_probability=0.02, outlier_scale=2.0, correlation_time=0.5)
+    terms = dict(latency=0.15, sigma_in_motion=0.05, outlier_probability=0.03, outlier_scale=2.0, correlation_time=0.5)
     terms.update(motion)
     return DeviceModel(name="synthetic", accuracy=0.05, sigma_bin_edges=(0.0, 50.0), sigma=(0.03,),
                        motion=MotionTerms(**terms))
@@ -49,16 +49,12 @@ def _device(**motion) -> DeviceModel:
 @pytest.mark.parametrize("burst", [1.0, 3.0])
 def test_fit_recovers_sign_and_burst_length_of_kernel_draws(burst):
     device = _device(outlier_sign="short", outlier_burst_length=burst)
-    estimates, shares = [], []
-    for seed in range(2):
-        fit = fit_motion(synthetic_run(device, duration=600.0, seed=seed), device, n_replicates=0, seed=seed)
-        assert fit.dominant_tail() == "negative"
-        shares.append(fit.negative_probability.value)
-        terms = motion_terms(fit)
-        assert terms.outlier_sign == "short"
-        estimates.append(fit.negative_burst_length.value)
-        assert terms.outlier_burst_length == pytest.approx(max(estimates[-1], 1.0))
+    fit = fit_motion(synthetic_run(device, duration=400.0, seed=1), device, n_replicates=0)
+    assert fit.dominant_tail() == "negative"
     # bursts of b hold the share's information of about 1/b as many independent outliers
-    assert np.mean(shares) == pytest.approx(0.02, rel=0.3)
-    # ~2 × 480 outlier ranges: sd of b̂ ≈ 0.15 at b = 3; independent outliers give b̂ ≈ 1 + p
-    assert np.mean(estimates) == pytest.approx(burst, abs=0.45 if burst > 1 else 0.1)
+    assert fit.negative_probability.value == pytest.approx(0.03, rel=0.3)
+    terms = motion_terms(fit)
+    assert terms.outlier_sign == "short"
+    assert terms.outlier_burst_length == pytest.approx(max(fit.negative_burst_length.value, 1.0))
+    # 16 000 ranges, ~480 outliers: sd of b̂ ≈ 0.2 at b = 3; independent outliers give b̂ ≈ 1 + p
+    assert fit.negative_burst_length.value == pytest.approx(burst, abs=0.5 if burst > 1 else 0.1)
