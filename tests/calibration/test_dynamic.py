@@ -35,27 +35,28 @@ def test_residuals_at_the_true_latency_have_no_radial_speed_term():
 
 
 def test_fit_recovers_the_kernel_terms_within_their_intervals():
-    """The fast CI version of benchmarks/dynamic_fit_recovery.py (which counts the coverage of
-    the 95 % intervals over 100 trials): 8 seeded runs of 120 s, 40 replicates each; every
-    term's interval covers the truth in at least 7 of the 8 (P = 0.94 for a true 95 %
-    interval, 0.66 for an 85 % one), none is degenerate or wider than 4 × the value, and
-    the intervals are centred on their estimates."""
+    """The fast CI version of benchmarks/dynamic_fit_recovery.py (100 trials of 120 s there):
+    24 seeded runs of 60 s, 30 replicates each; every term's 95 % interval covers the truth
+    in at least 20 of the 24 (a true 95 % interval fails that with P = 0.006, an 80 % one
+    passes it with P = 0.46), none is degenerate or wider than 5 × the value (4 × at 120 s,
+    × √2 at half the length), and the intervals are centred on their estimates (latency:
+    symmetric)."""
     covered = dict.fromkeys(TRUTH, 0)
-    for seed in range(8):
-        fit = fit_motion(synthetic_run(_device(), duration=120.0, seed=seed), _device(), n_replicates=40, tails="positive",
+    for seed in range(24):
+        fit = fit_motion(synthetic_run(_device(), duration=60.0, seed=seed), _device(), n_replicates=30, tails="positive",
                          seed=seed)
         estimates = {"latency": fit.latency, "sigma_in_motion": fit.sigma_in_motion,
                      "outlier_probability": fit.outlier_probability, "outlier_scale": fit.positive_scale,
                      "correlation_time": fit.correlation_time}
         for name, estimate in estimates.items():
             width = estimate.high - estimate.low
-            assert 0 < width < 4 * TRUTH[name], (seed, name, estimate)
+            assert 0 < width < 5 * TRUTH[name], (seed, name, estimate)
             assert estimate.low < estimate.value < estimate.high
             covered[name] += estimate.low <= TRUTH[name] <= estimate.high
         assert fit.latency.value - fit.latency.low == pytest.approx(fit.latency.high - fit.latency.value)
         assert fit.mean.value == pytest.approx(0.0, abs=0.03)  # the static bias line is the kernel's
         assert fit.update_interval == pytest.approx(0.1)
-    assert all(n >= 7 for n in covered.values()), covered
+    assert all(n >= 20 for n in covered.values()), covered
 
 
 def test_latency_off_means_a_latency_near_zero():

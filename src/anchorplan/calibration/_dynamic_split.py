@@ -97,6 +97,10 @@ def independent_rho(split: CoreSplit, epoch: np.ndarray, lag1: tuple[np.ndarray,
     for core ranges, a Gaussian core's shoulders down-weighted by the tail — add to the
     variance but to no γ_k (k ≥ 1): γ₁ / σ² is biased low by them (ρ 0.889 for 0.905 on the
     synthetic runs of ``benchmarks/dynamic_fit_recovery.py``, τ 15 % short), γ₂ / γ₁ is not.
+    On data with such a white part the simulator's single AR(1) with this ρ over-states the
+    lag-1 correlation but keeps the long-run variance, which sets how errors average along a
+    path (the white part adds σ_w² to it, the AR part σ_AR² (1 + ρ)/(1 − ρ)): on the DW1000 LOS
+    runs γ₁/σ² = 0.86, γ₂/γ₁ = 0.90, and the AR(1) matching their long-run variance has about 0.895.
     0 when γ₁ ≤ 0 (no correlation at the update interval).
     """
     w1, w2 = (None, None) if weights is None else weights
