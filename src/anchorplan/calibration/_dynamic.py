@@ -11,7 +11,8 @@ tag moves (true speed ≥ ``min_speed``) are used: at rest latency is invisible 
 has no motion terms to show.
 
 Fit (the pieces: the mixture :mod:`._dynamic_mixture`, serial correlation :mod:`._dynamic_serial`,
-bootstrap blocks :mod:`._dynamic_blocks`):
+the core's split :mod:`._dynamic_split`, bootstrap blocks :mod:`._dynamic_blocks`, intervals
+:mod:`._dynamic_intervals`):
 
 * latency L̂ [s]: the maximum of the mixture log-likelihood over a latency grid, refined by
   golden-section search between the grid neighbours of the best grid point;
@@ -22,7 +23,9 @@ bootstrap blocks :mod:`._dynamic_blocks`):
 * the core σ split (:func:`~._dynamic_split.split_core`) into a part common to the anchors of an epoch (ranges
   grouped into epochs as ``validate`` does) — with a compact anchor cluster and a far tag an
   error of the truth projects nearly equally onto every range and moves the position little
-  — and the independent part σ_ind; σ_in_motion = √max(σ_ind² − v_static, 0), v_static the
+  — and the independent part σ_ind² = σ² / (1 − f) − σ_cm² (f the share of σ² that the
+  anchors' fitted means take, :func:`~._dynamic_split.independent_variance`);
+  σ_in_motion = √max(σ_ind² − v_static, 0), v_static the
   static σ(d)² of the same ranges (:func:`~._dynamic_runs.static_variance`); σ_ind also per distance bin;
 * correlation time τ [s] = −Δt / ln ρ, ρ = γ₂ / γ₁ the AR(1) coefficient of the independent
   part from its autocovariances at one and two update intervals (consecutive ranges of one
@@ -34,8 +37,9 @@ correlated, so resampling single ranges would be far too narrow). Blocks last
 ``max(block_factor × τ̂, min_block)`` seconds; each replicate repeats the whole fit — latency
 by Gauss–Newton steps from L̂ with the mixture refitted (EM warm-started from the full-data
 fit), ρ on the pairs inside the replicate's blocks — and the interval is a normal interval
-about the estimate with the replicates' standard deviation and a t quantile for the few
-blocks of a run, in ln θ for the tails, through ρ for τ (:mod:`._dynamic_intervals`).
+about the estimate with the replicates' (robust) standard deviation and a t quantile for
+the few blocks of a run; in √θ for the tails' probabilities, ln θ for their scales, through
+ρ for τ (:mod:`._dynamic_intervals`).
 """
 
 from __future__ import annotations
