@@ -1,12 +1,13 @@
 """Masked anchors: a NaN range leaves its anchor out of that problem.
 
-The compiled kernels skip a masked anchor's residual term by term (a mask check per residual);
-the rules computed from the anchor set as a whole (the linear start's pseudo-inverse, the
-centroid, the anchors' best-fit plane of the mirror restart) are applied per pattern of usable
-anchors (``by_usable_pattern``: one batched call per distinct pattern, at most ``2^K`` and
-usually a handful, never one per problem), so a masked problem gets exactly what it would get
-with those anchors deleted. A problem with fewer usable ranges than the solve needs
-(``required_anchors``) is unlocalizable.
+The compiled kernels skip a masked anchor's residual term by term (a mask check per residual).
+The rules computed from the anchor set as a whole are applied per pattern of usable anchors, so
+a masked problem gets exactly what it would get with those anchors deleted: the linear start
+computes its pseudo-inverse once per pattern and solves every row, whatever its pattern, in one
+parallel pass (``_start``); the centroid and the anchors' best-fit plane of the mirror restart
+go through ``by_usable_pattern`` (one batched call per distinct pattern, at most ``2^K`` and
+usually a handful, never one per problem). A problem with fewer usable ranges than the solve
+needs (``required_anchors``) is unlocalizable.
 """
 
 from __future__ import annotations
@@ -61,7 +62,6 @@ def by_usable_pattern(
     ranges: np.ndarray,
     rule: Callable[..., np.ndarray],
     *rows: np.ndarray,
-    complete_answer: np.ndarray | None = None,
 ) -> np.ndarray:
     """``rule(anchors, ranges, *rows)`` per problem, on its usable (non-NaN) anchors only.
 
@@ -75,10 +75,6 @@ def by_usable_pattern(
         (a row's answer must not depend on the others in its call).
     *rows : (M, ...) arrays
         Per-problem inputs passed along (e.g. positions to mirror).
-    complete_answer : (M, 3) array, optional
-        ``rule`` already applied to every row with all anchors, for a rule whose answer is NaN
-        exactly where a range is NaN (the linear start): the NaN rows are the masked ones, and
-        no separate scan of the ranges is needed.
 
     Returns
     -------
@@ -86,24 +82,15 @@ def by_usable_pattern(
         Rows without NaN come from one call with all anchors (exactly as without masks); rows
         with NaN from one call per usable-anchor pattern; a row with no usable range is NaN.
     """
-    if complete_answer is not None:
-        partial = np.isnan(complete_answer[:, 0])
-        if not partial.any():
-            return complete_answer
-        out = complete_answer.copy()
-        out[partial] = np.nan
-    else:
-        if not has_nan(ranges):
-            return rule(anchors, ranges, *rows)
-        partial = np.isnan(ranges).any(axis=1)
-        out = np.full((ranges.shape[0], 3), np.nan)
-        complete = np.flatnonzero(~partial)
-        if complete.size:
-            out[complete] = rule(anchors, np.ascontiguousarray(ranges[complete]), *(r[complete] for r in rows))
-    usable = ~np.isnan(ranges)
+    if not has_nan(ranges):
+        return rule(anchors, ranges, *rows)
+    partial = np.isnan(ranges).any(axis=1)
+    out = np.full((ranges.shape[0], 3), np.nan)
+    complete = np.flatnonzero(~partial)
+    if complete.size:
+        out[complete] = rule(anchors, np.ascontiguousarray(ranges[complete]), *(r[complete] for r in rows))
     partial_rows = np.flatnonzero(partial)
-    patterns, which = np.unique(usable[partial_rows], axis=0, return_inverse=True)
-    which = which.ravel()
+    patterns, which = usable_patterns(~np.isnan(ranges[partial_rows]))
     for index, pattern in enumerate(patterns):
         if not pattern.any():
             continue
@@ -111,6 +98,36 @@ def by_usable_pattern(
         subset = np.ascontiguousarray(ranges[np.ix_(members, pattern)])
         out[members] = rule(np.ascontiguousarray(anchors[pattern]), subset, *(r[members] for r in rows))
     return out
+
+
+def usable_patterns(usable: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct rows of a mask, and which of them each row is.
+
+    Parameters
+    ----------
+    usable : (M, K) bool array
+        True where an anchor's range is usable.
+
+    Returns
+    -------
+    patterns : (P, K) bool array
+        The distinct rows, in no particular order.
+    which : (M,) int64 array
+        Row i equals ``patterns[which[i]]``.
+    """
+    n_anchors = usable.shape[1]
+    packed = np.packbits(usable, axis=1, bitorder="little")
+    if packed.shape[1] <= 8:
+        # Up to 64 anchors a row is one 64-bit key: a sort of integers, not numpy's row-wise
+        # unique (a sort of void records, ~40 × slower on 57 000 rows of 12).
+        keys = np.zeros((usable.shape[0], 8), dtype=np.uint8)
+        keys[:, : packed.shape[1]] = packed
+        distinct, which = np.unique(keys.view(np.uint64).ravel(), return_inverse=True)
+        packed_patterns = distinct.view(np.uint8).reshape(-1, 8)
+    else:
+        packed_patterns, which = np.unique(packed, axis=0, return_inverse=True)
+    patterns = np.unpackbits(packed_patterns, axis=1, count=n_anchors, bitorder="little").astype(bool)
+    return patterns, which.ravel().astype(np.int64)
 
 
 @njit(cache=True)

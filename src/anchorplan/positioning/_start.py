@@ -9,9 +9,10 @@ product ``q = −½ (r² − ‖c‖²) C⁺ᵀ`` with ``C⁺`` computed once fr
 row by row in a compiled loop, so a start does not depend on the batch it came in).
 
 A NaN range masks its anchor: a problem's linear and centroid starts are computed from its
-usable anchors only, exactly as if the masked ones were deleted. Problems are grouped by their
-pattern of usable anchors (``numpy.unique`` on the mask rows) and each pattern is one batched
-call, so the work is one call per distinct pattern (at most ``2^K``), never one per problem.
+usable anchors only, exactly as if the masked ones were deleted. The linear start finds the
+patterns of usable anchors (``usable_patterns`` of the rows with a NaN), computes ``C⁺`` once per
+pattern and solves all rows in one parallel pass (each row reads its pattern's ``C⁺``); the
+centroid start is one batched call per pattern (``by_usable_pattern``).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from numba import njit, prange
 from numpy.typing import ArrayLike
 
 from anchorplan._errors import UnknownNameError
-from anchorplan.positioning._mask import by_usable_pattern
+from anchorplan.positioning._mask import by_usable_pattern, has_nan, usable_patterns
 from anchorplan.positioning._validate import as_anchor_positions, as_bounds, as_ranges
 
 START_METHODS: tuple[str, ...] = ("linear", "centroid", "origin", "nearest-anchor")
@@ -115,50 +116,35 @@ def _side_sign(direction: np.ndarray, centroid: np.ndarray, bounds: np.ndarray |
     return 1.0 if direction[np.argmax(np.abs(direction))] > 0 else -1.0
 
 
-@njit(parallel=True, cache=True)
-def _linear_start_kernel(ranges, pseudo_inverse, squared_centred, centroid, direction, fill_direction, out):
-    """Row by row (so a problem's start never depends on its batch): q = −½ C⁺ (r² − ‖c‖²)."""
-    n_anchors = ranges.shape[1]
-    mean_squared_centred = 0.0
-    for k in range(n_anchors):
-        mean_squared_centred += squared_centred[k]
-    mean_squared_centred /= n_anchors
-    for i in prange(ranges.shape[0]):
-        q0 = 0.0
-        q1 = 0.0
-        q2 = 0.0
-        mean_squared_range = 0.0
-        for k in range(n_anchors):
-            squared = ranges[i, k] * ranges[i, k]
-            mean_squared_range += squared
-            b = -0.5 * (squared - squared_centred[k])
-            q0 += pseudo_inverse[0, k] * b
-            q1 += pseudo_inverse[1, k] * b
-            q2 += pseudo_inverse[2, k] * b
-        if fill_direction:
-            # Averaging the range equations gives ‖q‖² = mean(r²) − mean(‖c‖²); the unresolved
-            # component takes whatever length that leaves.
-            missing = mean_squared_range / n_anchors - mean_squared_centred - (q0 * q0 + q1 * q1 + q2 * q2)
-            height = np.sqrt(max(missing, 0.0))
-            q0 += height * direction[0]
-            q1 += height * direction[1]
-            q2 += height * direction[2]
-        out[i, 0] = centroid[0] + q0
-        out[i, 1] = centroid[1] + q1
-        out[i, 2] = centroid[2] + q2
+class _LinearRule(NamedTuple):
+    """What the linear start needs of one anchor set (see ``_linear_rule``)."""
+
+    mode: int
+    pseudo_inverse: np.ndarray
+    squared_centred: np.ndarray
+    mean_squared_centred: float
+    centroid: np.ndarray
+    direction: np.ndarray
 
 
-def _linear_start(
-    anchors: np.ndarray, ranges: np.ndarray, bounds: np.ndarray | None, rank_tolerance: float
-) -> np.ndarray:
+_NO_ANCHORS, _CENTROID, _SOLVE, _SOLVE_AND_FILL = 0, 1, 2, 3
+"""Linear-start modes of an anchor set: NaN (no usable anchor), the centroid (rank 0), the
+trilateration with all directions resolved, or resolved in fewer and the rest filled."""
+
+
+def _linear_rule(anchors: np.ndarray, bounds: np.ndarray | None, rank_tolerance: float) -> _LinearRule:
+    """``C⁺``, ``‖c_k‖²`` [m²], their mean, ``ā`` [m] and the fill direction of anchors (K', 3) [m]."""
+    n_anchors = anchors.shape[0]
+    if n_anchors == 0:
+        return _LinearRule(_NO_ANCHORS, np.zeros((3, 0)), np.zeros(0), 0.0, np.full(3, np.nan), np.zeros(3))
     plane = anchor_plane(anchors)
     centred = anchors - plane.centroid
     rank = int(np.sum(plane.spreads > rank_tolerance * plane.spreads[0])) if plane.spreads[0] > 0 else 0
     if rank == 0:
-        return np.broadcast_to(plane.centroid, ranges.shape[:1] + (3,)).copy()
+        return _LinearRule(_CENTROID, np.zeros((3, n_anchors)), np.zeros(n_anchors), 0.0, plane.centroid, np.zeros(3))
     kept_axes = plane.axes[:rank]
     # C⁺ = V S⁻² Vᵀ Cᵀ restricted to the resolved directions; it depends only on the anchors.
-    pseudo_inverse = np.ascontiguousarray(kept_axes.T @ ((kept_axes @ centred.T) / plane.spreads[:rank, None] ** 2))
+    pseudo_inverse = kept_axes.T @ ((kept_axes @ centred.T) / plane.spreads[:rank, None] ** 2)
     direction = np.zeros(3)
     if rank == 2:
         direction = plane.axes[2]
@@ -169,16 +155,95 @@ def _linear_start(
         direction = across / norm if norm > 1e-12 * (1.0 + np.abs(target).max()) else plane.axes[1]
     if rank < 3:
         direction = _side_sign(direction, plane.centroid, bounds) * direction
-    out = np.empty((ranges.shape[0], 3))
-    _linear_start_kernel(
-        np.ascontiguousarray(ranges),
-        pseudo_inverse,
-        np.einsum("ij,ij->i", centred, centred),
-        plane.centroid,
-        np.ascontiguousarray(direction, dtype=np.float64),
-        rank < 3,
-        out,
-    )
+    squared_centred = np.einsum("ij,ij->i", centred, centred)
+    # Summed in index order, as a sequential loop would: the start must not depend on how the
+    # anchor set's mean is computed (numpy's pairwise sum differs in the last bits from K = 8).
+    total = 0.0
+    for value in squared_centred.tolist():
+        total += value
+    return _LinearRule(_SOLVE if rank == 3 else _SOLVE_AND_FILL, pseudo_inverse, squared_centred,
+                       total / n_anchors, plane.centroid, direction)
+
+
+@njit(parallel=True, cache=True)
+def _linear_start_kernel(ranges, rule_of_row, mode, pseudo_inverse, squared_centred, mean_squared_centred,
+                         centroid, direction, out):
+    """Row by row (a start never depends on its batch): q = −½ C⁺ (r² − ‖c‖²) over the row's usable anchors.
+
+    Row i follows rule ``rule_of_row[i]`` (one per usable-anchor pattern; ``pseudo_inverse``
+    ``(P, 3, K)`` and ``squared_centred`` ``(P, K)`` with the pattern's anchors in their columns),
+    so every row of the batch, whatever its mask, is one parallel pass; a NaN range is skipped,
+    which is the same arithmetic, in the same order, as the solve with its anchor deleted.
+    """
+    n_anchors = ranges.shape[1]
+    for i in prange(ranges.shape[0]):
+        p = rule_of_row[i]
+        if mode[p] == _NO_ANCHORS or mode[p] == _CENTROID:
+            out[i, 0] = centroid[p, 0]
+            out[i, 1] = centroid[p, 1]
+            out[i, 2] = centroid[p, 2]
+            continue
+        q0 = 0.0
+        q1 = 0.0
+        q2 = 0.0
+        mean_squared_range = 0.0
+        usable = 0
+        for k in range(n_anchors):
+            if ranges[i, k] != ranges[i, k]:
+                continue
+            usable += 1
+            squared = ranges[i, k] * ranges[i, k]
+            mean_squared_range += squared
+            b = -0.5 * (squared - squared_centred[p, k])
+            q0 += pseudo_inverse[p, 0, k] * b
+            q1 += pseudo_inverse[p, 1, k] * b
+            q2 += pseudo_inverse[p, 2, k] * b
+        if mode[p] == _SOLVE_AND_FILL:
+            # Averaging the range equations gives ‖q‖² = mean(r²) − mean(‖c‖²); the unresolved
+            # component takes whatever length that leaves.
+            missing = mean_squared_range / usable - mean_squared_centred[p] - (q0 * q0 + q1 * q1 + q2 * q2)
+            height = np.sqrt(max(missing, 0.0))
+            q0 += height * direction[p, 0]
+            q1 += height * direction[p, 1]
+            q2 += height * direction[p, 2]
+        out[i, 0] = centroid[p, 0] + q0
+        out[i, 1] = centroid[p, 1] + q1
+        out[i, 2] = centroid[p, 2] + q2
+
+
+def _linear_start(
+    anchors: np.ndarray, ranges: np.ndarray, bounds: np.ndarray | None, rank_tolerance: float
+) -> np.ndarray:
+    """Linear starts of all rows in one parallel pass: one rule per usable-anchor pattern (``usable_patterns``
+    of the rows with a NaN, usually few), applied to each row by the kernel."""
+    n_rows, n_anchors = ranges.shape
+    if has_nan(ranges):
+        partial = np.flatnonzero(np.isnan(ranges).any(axis=1))
+        patterns, which = usable_patterns(~np.isnan(ranges[partial]))
+        rule_of_row = np.zeros(n_rows, dtype=np.int64)
+        rule_of_row[partial] = which + 1
+        usable_sets = [np.ones(n_anchors, dtype=bool), *patterns]
+    else:
+        rule_of_row = np.zeros(n_rows, dtype=np.int64)
+        usable_sets = [np.ones(n_anchors, dtype=bool)]
+    n_rules = len(usable_sets)
+    mode = np.empty(n_rules, dtype=np.int64)
+    pseudo_inverse = np.zeros((n_rules, 3, n_anchors))
+    squared_centred = np.zeros((n_rules, n_anchors))
+    mean_squared_centred = np.zeros(n_rules)
+    centroid = np.empty((n_rules, 3))
+    direction = np.zeros((n_rules, 3))
+    for p, usable in enumerate(usable_sets):
+        rule = _linear_rule(anchors[usable], bounds, rank_tolerance)
+        mode[p] = rule.mode
+        pseudo_inverse[p][:, usable] = rule.pseudo_inverse
+        squared_centred[p, usable] = rule.squared_centred
+        mean_squared_centred[p] = rule.mean_squared_centred
+        centroid[p] = rule.centroid
+        direction[p] = rule.direction
+    out = np.empty((n_rows, 3))
+    _linear_start_kernel(np.ascontiguousarray(ranges), rule_of_row, mode, pseudo_inverse, squared_centred,
+                         mean_squared_centred, centroid, direction, out)
     return out
 
 
@@ -229,11 +294,7 @@ def initial_positions(
     box = as_bounds(bounds)
     flat = values.reshape(-1, anchors.shape[0])
     if method == "linear":
-        def linear(subset_anchors: np.ndarray, subset_ranges: np.ndarray) -> np.ndarray:
-            return _linear_start(subset_anchors, subset_ranges, box, rank_tolerance)
-
-        # A NaN range makes that row's start NaN: the one pass over all rows also finds the masked ones.
-        start = by_usable_pattern(anchors, flat, linear, complete_answer=linear(anchors, flat))
+        start = _linear_start(anchors, flat, box, rank_tolerance)
     elif method == "centroid":
         start = by_usable_pattern(anchors, flat, lambda a, r: np.broadcast_to(a.mean(axis=0), r.shape[:1] + (3,)).copy())
     elif method == "origin":
