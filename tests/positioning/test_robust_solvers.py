@@ -10,7 +10,7 @@ from scipy.optimize import least_squares
 from anchorplan._errors import InputError
 from anchorplan.pipeline._design import _check_solver_options
 from anchorplan.positioning import SOLVERS, locate
-from anchorplan.positioning._reject import worst_anchors
+from anchorplan.positioning._reject import score_residuals
 
 ROBUST = {"huber": "levenberg-marquardt-huber", "soft_l1": "levenberg-marquardt-soft-l1",
           "cauchy": "levenberg-marquardt-cauchy"}
@@ -101,7 +101,7 @@ def test_rejection_keeps_clean_problems_and_four_anchors():
     four = ranges.copy()
     four[:, 4:] = np.nan
     four[:, 0] += 5.0
-    worst, score = worst_anchors(anchors, four, locate(anchors, four))
+    worst, score, _ = score_residuals(anchors, four, locate(anchors, four))
     assert np.all(worst == -1) and np.all(score == 0.0)
 
 
@@ -111,7 +111,7 @@ def test_studentized_residual_matches_a_hand_computation():
     point = tag_points(1, rng)
     ranges = noisy_ranges(anchors, point, rng)
     position = locate(anchors, ranges)
-    worst, score = worst_anchors(anchors, ranges, position)
+    worst, score, _ = score_residuals(anchors, ranges, position)
     delta = position[0] - anchors
     distance = np.linalg.norm(delta, axis=1)
     e = distance - ranges[0]

@@ -11,14 +11,16 @@ the answer: with ``e_k`` the residual [m], ``u_k = (p − a_k)/d_k`` the Jacobia
 by √(n − 3), it grows without limit for a gross outlier). Where the largest |t_k| exceeds the
 threshold and at least ``MIN_TO_REJECT`` anchors are usable, that anchor is masked (its range
 set to NaN) and the problem re-solved (Huber, from the linear start without it); rounds repeat
-until no problem drops an anchor; the answer is least squares on the anchors kept. Each round is
-one compiled scoring pass and one batched solve of the problems that dropped one (a Python loop
-per round, at most ``K − 4`` rounds, never one per problem).
+until no problem drops an anchor; the answer is least squares on the anchors kept, from the
+Huber answer. Each round is one
+compiled scoring pass (``score_residuals``, problems in SIMD lanes) and one batched solve of
+the problems that dropped one, from their linear starts without it (one parallel pass for all
+their mask patterns); a Python loop per round, at most ``K − 4`` rounds, never one per problem.
 """
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, NamedTuple
 
 import numpy as np
 from numba import njit, prange
@@ -26,8 +28,8 @@ from pydantic import Field, Strict
 from scipy.stats import t as student_t
 
 from anchorplan.positioning._least_squares import levenberg_marquardt
-from anchorplan.positioning._lsq_common import GTOL, MAX_ITERATIONS, XTOL
-from anchorplan.positioning._mask import MIN_USABLE_3D, usable_count
+from anchorplan.positioning._lsq_common import BLOCK, CHUNK, GTOL, MAX_ITERATIONS, XTOL
+from anchorplan.positioning._mask import MIN_USABLE_3D
 from anchorplan.positioning._result import LocateResult
 from anchorplan.positioning._robust import F_SCALE, LevenbergMarquardtOptions, robust_levenberg_marquardt
 from anchorplan.positioning._start import initial_positions
@@ -48,80 +50,156 @@ LEVERAGE_CEILING = 1.0 - 1e-9
 """Anchors with leverage at or above this are not scored (their residual is forced to ~0)."""
 
 
+# Lane state of ``_score_kernel``: per-lane fields at fixed offsets (× BLOCK), and per anchor and
+# lane the residual and unit vector (``cache[(4k + field)·BLOCK + j]``, fields ``_SE`` … ``_SUZ``).
+_SX, _SY, _SZ, _STOTAL, _SA00, _SA01, _SA02, _SA11, _SA12, _SA22 = (f * BLOCK for f in range(10))
+_SC00, _SC01, _SC02, _SC11, _SC12, _SC22, _SDET, _SCOUNT, _SBEST, _SWORST = (f * BLOCK for f in range(10, 20))
+_SFIELDS = 20 * BLOCK
+_SE, _SUX, _SUY, _SUZ = range(4)
+
+
 @njit(parallel=True, cache=True, error_model="numpy")
-def _worst_anchor_kernel(ax, ay, az, ranges, positions, worst, score):
-    """Per problem: the usable anchor with the largest |t_k| and that value (−1, 0 where none is scored)."""
-    for i in prange(ranges.shape[0]):
-        worst[i] = -1
-        score[i] = 0.0
-        n = usable_count(ranges, i)
-        x = positions[i, 0]
-        y = positions[i, 1]
-        z = positions[i, 2]
-        if n < MIN_TO_REJECT or not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)):
-            continue
-        total = 0.0
-        a00 = a01 = a02 = a11 = a12 = a22 = 0.0
-        for k in range(ax.shape[0]):
-            if ranges[i, k] != ranges[i, k]:
-                continue
-            dx = x - ax[k]
-            dy = y - ay[k]
-            dz = z - az[k]
-            d = np.sqrt(dx * dx + dy * dy + dz * dz)
-            e = d - ranges[i, k]
-            total += e * e
-            ux = dx / d
-            uy = dy / d
-            uz = dz / d
-            a00 += ux * ux
-            a01 += ux * uy
-            a02 += ux * uz
-            a11 += uy * uy
-            a12 += uy * uz
-            a22 += uz * uz
-        c00 = a11 * a22 - a12 * a12
-        c01 = a02 * a12 - a01 * a22
-        c02 = a01 * a12 - a02 * a11
-        c11 = a00 * a22 - a02 * a02
-        c12 = a01 * a02 - a00 * a12
-        c22 = a00 * a11 - a01 * a01
-        det = a00 * c00 + a01 * c01 + a02 * c02
-        if not det > 0.0:
-            continue
-        best = 0.0
-        for k in range(ax.shape[0]):
-            if ranges[i, k] != ranges[i, k]:
-                continue
-            dx = x - ax[k]
-            dy = y - ay[k]
-            dz = z - az[k]
-            d = np.sqrt(dx * dx + dy * dy + dz * dz)
-            e = d - ranges[i, k]
-            ux = dx / d
-            uy = dy / d
-            uz = dz / d
-            leverage = (
-                ux * (c00 * ux + c01 * uy + c02 * uz)
-                + uy * (c01 * ux + c11 * uy + c12 * uz)
-                + uz * (c02 * ux + c12 * uy + c22 * uz)
-            ) / det
-            if leverage >= LEVERAGE_CEILING:
-                continue
-            keep = 1.0 - leverage
-            scatter = (total - e * e / keep) / (n - 4)
-            if scatter > 0.0:
-                t = abs(e) / np.sqrt(scatter * keep)
-            else:
-                t = np.inf if e != 0.0 else 0.0
-            if t > best:
-                best = t
-                worst[i] = k
-        score[i] = best
+def _score_kernel(ax, ay, az, ranges, positions, worst, score, usable):
+    """Per problem: the usable anchor with the largest |t_k|, that value (−1, 0 where none is scored)
+    and the usable-anchor count.
+
+    ``BLOCK`` problems at a time, one per lane, anchors outside (as the LM lane kernel): the first
+    pass stores each residual and unit vector, the second reuses them for the leverages. The
+    operations per problem are those of a scalar loop over its anchors in index order (a masked
+    anchor adds +0.0 to the sums), so the scores do not depend on the lanes.
+    """
+    n_problems = ranges.shape[0]
+    n_anchors = ranges.shape[1]
+    n_chunks = (n_problems + CHUNK - 1) // CHUNK
+    for chunk in prange(n_chunks):
+        lane = np.zeros(_SFIELDS)
+        lane_ranges = np.empty(n_anchors * BLOCK)
+        cache = np.zeros(4 * n_anchors * BLOCK)
+        stop = min(n_problems, (chunk + 1) * CHUNK)
+        for first in range(chunk * CHUNK, stop, BLOCK):
+            for j in range(BLOCK):
+                i = first + j
+                inside = i < stop
+                lane[_SX + j] = positions[i, 0] if inside else 0.0
+                lane[_SY + j] = positions[i, 1] if inside else 0.0
+                lane[_SZ + j] = positions[i, 2] if inside else 0.0
+                for k in range(n_anchors):
+                    lane_ranges[k * BLOCK + j] = ranges[i, k] if inside else np.nan
+                lane[_STOTAL + j] = 0.0
+                lane[_SA00 + j] = 0.0
+                lane[_SA01 + j] = 0.0
+                lane[_SA02 + j] = 0.0
+                lane[_SA11 + j] = 0.0
+                lane[_SA12 + j] = 0.0
+                lane[_SA22 + j] = 0.0
+                lane[_SCOUNT + j] = 0.0
+                lane[_SBEST + j] = 0.0
+                lane[_SWORST + j] = -1.0
+            for k in range(n_anchors):
+                axk = ax[k]
+                ayk = ay[k]
+                azk = az[k]
+                row = k * BLOCK
+                cached = 4 * k * BLOCK
+                for j in range(BLOCK):
+                    r = lane_ranges[row + j]
+                    use = r == r
+                    dx = lane[_SX + j] - axk
+                    dy = lane[_SY + j] - ayk
+                    dz = lane[_SZ + j] - azk
+                    d = np.sqrt(dx * dx + dy * dy + dz * dz)
+                    e = d - r
+                    e = e if use else 0.0
+                    ux = dx / d if use else 0.0
+                    uy = dy / d if use else 0.0
+                    uz = dz / d if use else 0.0
+                    cache[cached + _SE * BLOCK + j] = e
+                    cache[cached + _SUX * BLOCK + j] = ux
+                    cache[cached + _SUY * BLOCK + j] = uy
+                    cache[cached + _SUZ * BLOCK + j] = uz
+                    lane[_STOTAL + j] += e * e
+                    lane[_SA00 + j] += ux * ux
+                    lane[_SA01 + j] += ux * uy
+                    lane[_SA02 + j] += ux * uz
+                    lane[_SA11 + j] += uy * uy
+                    lane[_SA12 + j] += uy * uz
+                    lane[_SA22 + j] += uz * uz
+                    lane[_SCOUNT + j] += 1.0 if use else 0.0
+            for j in range(BLOCK):
+                a00 = lane[_SA00 + j]
+                a01 = lane[_SA01 + j]
+                a02 = lane[_SA02 + j]
+                a11 = lane[_SA11 + j]
+                a12 = lane[_SA12 + j]
+                a22 = lane[_SA22 + j]
+                c00 = a11 * a22 - a12 * a12
+                c01 = a02 * a12 - a01 * a22
+                c02 = a01 * a12 - a02 * a11
+                lane[_SC00 + j] = c00
+                lane[_SC01 + j] = c01
+                lane[_SC02 + j] = c02
+                lane[_SC11 + j] = a00 * a22 - a02 * a02
+                lane[_SC12 + j] = a01 * a02 - a00 * a12
+                lane[_SC22 + j] = a00 * a11 - a01 * a01
+                lane[_SDET + j] = a00 * c00 + a01 * c01 + a02 * c02
+            for k in range(n_anchors):
+                row = k * BLOCK
+                cached = 4 * k * BLOCK
+                for j in range(BLOCK):
+                    use = lane_ranges[row + j] == lane_ranges[row + j]
+                    e = cache[cached + _SE * BLOCK + j]
+                    ux = cache[cached + _SUX * BLOCK + j]
+                    uy = cache[cached + _SUY * BLOCK + j]
+                    uz = cache[cached + _SUZ * BLOCK + j]
+                    c00 = lane[_SC00 + j]
+                    c01 = lane[_SC01 + j]
+                    c02 = lane[_SC02 + j]
+                    c11 = lane[_SC11 + j]
+                    c12 = lane[_SC12 + j]
+                    c22 = lane[_SC22 + j]
+                    leverage = (
+                        ux * (c00 * ux + c01 * uy + c02 * uz)
+                        + uy * (c01 * ux + c11 * uy + c12 * uz)
+                        + uz * (c02 * ux + c12 * uy + c22 * uz)
+                    ) / lane[_SDET + j]
+                    keep = 1.0 - leverage
+                    scatter = (lane[_STOTAL + j] - e * e / keep) / (lane[_SCOUNT + j] - 4.0)
+                    spread = np.sqrt(scatter * keep)
+                    t = abs(e) / spread if scatter > 0.0 else (np.inf if e != 0.0 else 0.0)
+                    better = use & (leverage < LEVERAGE_CEILING) & (t > lane[_SBEST + j])
+                    lane[_SBEST + j] = t if better else lane[_SBEST + j]
+                    lane[_SWORST + j] = float(k) if better else lane[_SWORST + j]
+            for j in range(BLOCK):
+                i = first + j
+                if i >= stop:
+                    break
+                count = int(lane[_SCOUNT + j])
+                usable[i] = count
+                scored = (
+                    count >= MIN_TO_REJECT
+                    and np.isfinite(positions[i, 0])
+                    and np.isfinite(positions[i, 1])
+                    and np.isfinite(positions[i, 2])
+                    and lane[_SDET + j] > 0.0
+                )
+                worst[i] = int(lane[_SWORST + j]) if scored else -1
+                score[i] = lane[_SBEST + j] if scored else 0.0
 
 
-def worst_anchors(anchors: np.ndarray, ranges: np.ndarray, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Each problem's anchor with the largest externally studentized residual.
+class Scores(NamedTuple):
+    """What ``score_residuals`` finds at each problem's answer."""
+
+    worst: np.ndarray
+    """(M,) int64: anchor with the largest externally studentized residual; −1 where fewer than
+    ``MIN_TO_REJECT`` anchors are usable, the position is not finite or the geometry is singular."""
+    score: np.ndarray
+    """(M,) float64 [-]: its |t_k| (0 where ``worst`` is −1; +inf where the other anchors fit exactly)."""
+    usable: np.ndarray
+    """(M,) int64: usable (non-NaN) ranges."""
+
+
+def score_residuals(anchors: np.ndarray, ranges: np.ndarray, positions: np.ndarray) -> Scores:
+    """Each problem's anchor with the largest externally studentized residual, and its usable-anchor count.
 
     Parameters
     ----------
@@ -133,24 +211,19 @@ def worst_anchors(anchors: np.ndarray, ranges: np.ndarray, positions: np.ndarray
 
     Returns
     -------
-    worst : (M,) int64 array
-        Anchor index; −1 where fewer than ``MIN_TO_REJECT`` anchors are usable, the position is
-        not finite or the geometry is singular.
-    score : (M,) float64 array [-]
-        Its |t_k| (0 where ``worst`` is −1; +inf where the other anchors fit exactly).
+    Scores
     """
-    worst = np.empty(ranges.shape[0], dtype=np.int64)
-    score = np.empty(ranges.shape[0])
-    _worst_anchor_kernel(
+    n_problems = ranges.shape[0]
+    scores = Scores(np.empty(n_problems, dtype=np.int64), np.empty(n_problems), np.empty(n_problems, dtype=np.int64))
+    _score_kernel(
         np.ascontiguousarray(anchors[:, 0]),
         np.ascontiguousarray(anchors[:, 1]),
         np.ascontiguousarray(anchors[:, 2]),
         np.ascontiguousarray(ranges),
         np.ascontiguousarray(positions),
-        worst,
-        score,
+        *scores,
     )
-    return worst, score
+    return scores
 
 
 class RejectOptions(LevenbergMarquardtOptions):
@@ -214,40 +287,43 @@ def levenberg_marquardt_reject(
         raise ValueError(f"significance must lie in (0, 1), got {significance!r}")
     anchors, flat, start, box = as_flat_problems(anchor_positions, ranges, initial, bounds)
     options = {"max_iterations": max_iterations, "xtol": xtol, "gtol": gtol, "multistart": multistart}
+    n_anchors = anchors.shape[0]
+    if threshold is not None:
+        limit = np.full(n_anchors + 1, float(threshold))
+    else:
+        # One quantile per anchor count (at most K + 1 of them), not one scipy call per problem.
+        counts = np.arange(n_anchors + 1)
+        limit = student_t.isf(significance / (2.0 * np.maximum(counts, 1)), np.maximum(counts - 4, 1))
     # Residuals are scored at a Huber answer: a least-squares answer is pulled towards a gross
     # outlier, which spreads its error over the other anchors and hides it.
-    scoring = robust_levenberg_marquardt(anchors, flat, start, box, loss="huber", f_scale=f_scale, **options)
-    positions = scoring.positions.copy()
-    iterations = scoring.iterations.copy()
-    working = flat
+    robust = robust_levenberg_marquardt(anchors, flat, start, box, loss="huber", f_scale=f_scale, **options)
+    positions = robust.positions.copy()
+    iterations = robust.iterations.copy()
+    working = subset = flat
+    answers = positions
     active = np.arange(flat.shape[0])
-    for _ in range(anchors.shape[0] - MIN_USABLE_3D):
-        worst, score = worst_anchors(anchors, working[active], positions[active])
-        scored = worst >= 0
-        limit: float | np.ndarray = np.inf
-        if threshold is not None:
-            limit = threshold
-        elif scored.any():
-            usable = np.count_nonzero(~np.isnan(working[active]), axis=1)
-            # One quantile per anchor count (at most K of them), not one scipy call per problem.
-            counts = np.arange(anchors.shape[0] + 1)
-            critical = student_t.isf(significance / (2.0 * np.maximum(counts, 1)), np.maximum(counts - 4, 1))
-            limit = np.where(scored, critical[usable], np.inf)
-        drop = scored & (score > limit)
+    # No round with K = 4 (a drop needs MIN_TO_REJECT usable anchors): no scoring pass either.
+    for _ in range(n_anchors - MIN_USABLE_3D):
+        scores = score_residuals(anchors, subset, answers)
+        drop = (scores.worst >= 0) & (scores.score > limit[scores.usable])
         if not drop.any():
             break
         if working is flat:
             working = flat.copy()
         active = active[drop]
-        working[active, worst[drop]] = np.nan
+        working[active, scores.worst[drop]] = np.nan
+        subset = working[active]
         # From the linear start without the dropped anchor (from the last answer, a dropped
         # outlier's pull lingers: 16 % of the planted 5 m outliers then end elsewhere, 2 % so).
-        restart = initial_positions(anchors, working[active], "linear", box)
-        again = robust_levenberg_marquardt(anchors, working[active], restart, box, loss="huber", f_scale=f_scale,
-                                           **options)
-        positions[active] = again.positions
+        restart = initial_positions(anchors, subset, "linear", box)
+        again = robust_levenberg_marquardt(anchors, subset, restart, box, loss="huber", f_scale=f_scale, **options)
+        answers = again.positions
+        positions[active] = answers
         iterations[active] += again.iterations
-    # The answer: least squares on the anchors kept, from the robust answer.
+    # The answer: least squares on the anchors kept, from the robust answer. Every problem, also
+    # where the Huber answer has all residuals within C (a least-squares stationary point too):
+    # from there the least-squares solve still moves it by up to ~1e-7 m, and by decimetres
+    # where the Huber solve stopped at a wall of the box.
     final = levenberg_marquardt(anchors, working, positions, box, **options)
     return LocateResult(final.positions, final.converged, final.iterations + iterations, final.cost,
                         final.unlocalizable)
