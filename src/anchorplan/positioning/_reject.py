@@ -20,8 +20,11 @@ their mask patterns); a Python loop per round, at most ``K − 4`` rounds, never
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Annotated, NamedTuple
 
+import numba
 import numpy as np
 from numba import njit, prange
 from pydantic import Field, Strict
@@ -48,6 +51,27 @@ MIN_TO_REJECT = MIN_USABLE_3D + 1
 """Usable anchors a problem needs for one to be dropped (the solve keeps ≥ 4; ``s_(k)`` needs n > 4)."""
 LEVERAGE_CEILING = 1.0 - 1e-9
 """Anchors with leverage at or above this are not scored (their residual is forced to ~0)."""
+SERIAL_BELOW = 4 * CHUNK
+"""Problems below which a round's passes run on the calling thread only [-].
+
+The re-solve rounds see the few problems that dropped an anchor (~1 % of clean ones), where
+waking the thread pool costs more than the work: on 2 shared cores (load ≈ 10) a parallel
+launch of the Huber solve took ≈ 5 ms CPU and 10 ms wall whatever its size up to a few thousand
+problems, 2 000 problems on one thread 0.6 ms. The kernels' answers do not depend on threads."""
+
+
+@contextmanager
+def _threads_for(n_problems: int) -> Iterator[None]:
+    """Numba threads for a pass over ``n_problems``: one below ``SERIAL_BELOW``, else unchanged."""
+    threads = numba.get_num_threads()
+    if n_problems >= SERIAL_BELOW or threads == 1:
+        yield
+        return
+    numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(threads)
 
 
 # Lane state of ``_score_kernel``: per-lane fields at fixed offsets (× BLOCK), and per anchor and
@@ -304,7 +328,8 @@ def levenberg_marquardt_reject(
     active = np.arange(flat.shape[0])
     # No round with K = 4 (a drop needs MIN_TO_REJECT usable anchors): no scoring pass either.
     for _ in range(n_anchors - MIN_USABLE_3D):
-        scores = score_residuals(anchors, subset, answers)
+        with _threads_for(subset.shape[0]):
+            scores = score_residuals(anchors, subset, answers)
         drop = (scores.worst >= 0) & (scores.score > limit[scores.usable])
         if not drop.any():
             break
@@ -313,10 +338,12 @@ def levenberg_marquardt_reject(
         active = active[drop]
         working[active, scores.worst[drop]] = np.nan
         subset = working[active]
-        # From the linear start without the dropped anchor (from the last answer, a dropped
-        # outlier's pull lingers: 16 % of the planted 5 m outliers then end elsewhere, 2 % so).
-        restart = initial_positions(anchors, subset, "linear", box)
-        again = robust_levenberg_marquardt(anchors, subset, restart, box, loss="huber", f_scale=f_scale, **options)
+        with _threads_for(subset.shape[0]):
+            # From the linear start without the dropped anchor (from the last answer, a dropped
+            # outlier's pull lingers: 16 % of the planted 5 m outliers then end elsewhere, 2 % so).
+            restart = initial_positions(anchors, subset, "linear", box)
+            again = robust_levenberg_marquardt(anchors, subset, restart, box, loss="huber", f_scale=f_scale,
+                                               **options)
         answers = again.positions
         positions[active] = answers
         iterations[active] += again.iterations
