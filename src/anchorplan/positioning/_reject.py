@@ -323,9 +323,11 @@ def levenberg_marquardt_reject(
     robust = robust_levenberg_marquardt(anchors, flat, start, box, loss="huber", f_scale=f_scale, **options)
     positions = robust.positions.copy()
     iterations = robust.iterations.copy()
-    working = subset = flat
+    # The problems that drop an anchor (those of the first round; later rounds' are among them),
+    # their ranges with the dropped anchors NaN, and where the current round's ones are in there.
+    changed = masked = where = None
+    subset = flat
     answers = positions
-    active = np.arange(flat.shape[0])
     # No round with K = 4 (a drop needs MIN_TO_REJECT usable anchors): no scoring pass either.
     for _ in range(n_anchors - MIN_USABLE_3D):
         with _threads_for(subset.shape[0]):
@@ -333,11 +335,14 @@ def levenberg_marquardt_reject(
         drop = (scores.worst >= 0) & (scores.score > limit[scores.usable])
         if not drop.any():
             break
-        if working is flat:
-            working = flat.copy()
-        active = active[drop]
-        working[active, scores.worst[drop]] = np.nan
-        subset = working[active]
+        if changed is None:
+            changed = np.flatnonzero(drop)
+            masked = flat[changed]
+            where = np.arange(changed.size)
+        else:
+            where = where[drop]
+        masked[where, scores.worst[drop]] = np.nan
+        subset = masked[where]
         with _threads_for(subset.shape[0]):
             # From the linear start without the dropped anchor (from the last answer, a dropped
             # outlier's pull lingers: 16 % of the planted 5 m outliers then end elsewhere, 2 % so).
@@ -345,13 +350,23 @@ def levenberg_marquardt_reject(
             again = robust_levenberg_marquardt(anchors, subset, restart, box, loss="huber", f_scale=f_scale,
                                                **options)
         answers = again.positions
-        positions[active] = answers
-        iterations[active] += again.iterations
+        positions[changed[where]] = answers
+        iterations[changed[where]] += again.iterations
     # The answer: least squares on the anchors kept, from the robust answer. Every problem, also
     # where the Huber answer has all residuals within C (a least-squares stationary point too):
     # from there the least-squares solve still moves it by up to ~1e-7 m, and by decimetres
-    # where the Huber solve stopped at a wall of the box.
-    final = levenberg_marquardt(anchors, working, positions, box, **options)
+    # where the Huber solve stopped at a wall of the box. One solve of all problems on their
+    # original ranges (no copy of them) and one of those that dropped an anchor on what they
+    # kept, whose answers replace the first's (every problem's solve is independent of the others).
+    final = levenberg_marquardt(anchors, flat, positions, box, **options)
+    if changed is not None:
+        with _threads_for(changed.size):
+            kept = levenberg_marquardt(anchors, masked, positions[changed], box, **options)
+        final.positions[changed] = kept.positions
+        final.converged[changed] = kept.converged
+        final.iterations[changed] = kept.iterations
+        final.cost[changed] = kept.cost
+        final.unlocalizable[changed] = kept.unlocalizable
     return LocateResult(final.positions, final.converged, final.iterations + iterations, final.cost,
                         final.unlocalizable)
 
