@@ -30,11 +30,10 @@ from numba import njit, prange
 from pydantic import Field, Strict
 from scipy.stats import t as student_t
 
-from anchorplan.positioning._least_squares import levenberg_marquardt
 from anchorplan.positioning._lsq_common import BLOCK, CHUNK, GTOL, MAX_ITERATIONS, XTOL
 from anchorplan.positioning._mask import MIN_USABLE_3D
 from anchorplan.positioning._result import LocateResult
-from anchorplan.positioning._robust import F_SCALE, LevenbergMarquardtOptions, robust_levenberg_marquardt
+from anchorplan.positioning._robust import F_SCALE, LevenbergMarquardtOptions, solve_checked
 from anchorplan.positioning._start import initial_positions
 from anchorplan.positioning._validate import as_flat_problems
 
@@ -311,6 +310,8 @@ def levenberg_marquardt_reject(
         raise ValueError(f"significance must lie in (0, 1), got {significance!r}")
     anchors, flat, start, box = as_flat_problems(anchor_positions, ranges, initial, bounds)
     options = {"max_iterations": max_iterations, "xtol": xtol, "gtol": gtol, "multistart": multistart}
+    huber = {"loss": "huber", "f_scale": f_scale, **options}
+    plain = {"loss": "linear", "f_scale": f_scale, **options}
     n_anchors = anchors.shape[0]
     if threshold is not None:
         limit = np.full(n_anchors + 1, float(threshold))
@@ -320,9 +321,9 @@ def levenberg_marquardt_reject(
         limit = student_t.isf(significance / (2.0 * np.maximum(counts, 1)), np.maximum(counts - 4, 1))
     # Residuals are scored at a Huber answer: a least-squares answer is pulled towards a gross
     # outlier, which spreads its error over the other anchors and hides it.
-    robust = robust_levenberg_marquardt(anchors, flat, start, box, loss="huber", f_scale=f_scale, **options)
-    positions = robust.positions.copy()
-    iterations = robust.iterations.copy()
+    robust = solve_checked(anchors, flat, start, box, **huber)
+    positions = robust.positions
+    iterations = robust.iterations
     # The problems that drop an anchor (those of the first round; later rounds' are among them),
     # their ranges with the dropped anchors NaN, and where the current round's ones are in there.
     changed = masked = where = None
@@ -347,8 +348,7 @@ def levenberg_marquardt_reject(
             # From the linear start without the dropped anchor (from the last answer, a dropped
             # outlier's pull lingers: 16 % of the planted 5 m outliers then end elsewhere, 2 % so).
             restart = initial_positions(anchors, subset, "linear", box)
-            again = robust_levenberg_marquardt(anchors, subset, restart, box, loss="huber", f_scale=f_scale,
-                                               **options)
+            again = solve_checked(anchors, subset, restart, box, **huber)
         answers = again.positions
         positions[changed[where]] = answers
         iterations[changed[where]] += again.iterations
@@ -358,10 +358,10 @@ def levenberg_marquardt_reject(
     # where the Huber solve stopped at a wall of the box. One solve of all problems on their
     # original ranges (no copy of them) and one of those that dropped an anchor on what they
     # kept, whose answers replace the first's (every problem's solve is independent of the others).
-    final = levenberg_marquardt(anchors, flat, positions, box, **options)
+    final = solve_checked(anchors, flat, positions, box, **plain)
     if changed is not None:
         with _threads_for(changed.size):
-            kept = levenberg_marquardt(anchors, masked, positions[changed], box, **options)
+            kept = solve_checked(anchors, masked, positions[changed], box, **plain)
         final.positions[changed] = kept.positions
         final.converged[changed] = kept.converged
         final.iterations[changed] = kept.iterations

@@ -98,10 +98,33 @@ def robust_levenberg_marquardt(
     if not (np.isfinite(f_scale) and f_scale > 0.0):
         raise ValueError(f"f_scale must be a positive number of metres, got {f_scale!r}")
     anchors, flat, start, box = as_flat_problems(anchor_positions, ranges, initial, bounds)
+    return solve_checked(anchors, flat, start, box, loss=loss, f_scale=f_scale, max_iterations=max_iterations,
+                         xtol=xtol, gtol=gtol, multistart=multistart)
+
+
+def solve_checked(
+    anchors: np.ndarray,
+    ranges: np.ndarray,
+    initial: np.ndarray,
+    bounds: np.ndarray | None,
+    *,
+    loss: str,
+    f_scale: float,
+    max_iterations: int,
+    xtol: float,
+    gtol: float,
+    multistart: bool,
+) -> LocateResult:
+    """``robust_levenberg_marquardt`` on arguments already checked and coerced (``as_flat_problems``).
+
+    For a caller that solves the same problems several times (``_reject``): the checks scan
+    every range for ±inf, a pass as long as a fifth of a solve. ``loss="linear"`` is plain
+    ``levenberg_marquardt``, bit for bit (the same kernel and arguments).
+    """
     options = {"loss": loss, "f_scale": f_scale, "max_iterations": max_iterations, "xtol": xtol, "gtol": gtol}
     if multistart:
-        return mirror_multistart(robust_levenberg_marquardt, anchors, flat, start, box, **options)
-    return run_kernel(True, anchors, flat, start, box, max_iterations, xtol, gtol, LOSS_CODES[loss], f_scale)
+        return mirror_multistart(robust_levenberg_marquardt, anchors, ranges, initial, bounds, **options)
+    return run_kernel(True, anchors, ranges, initial, bounds, max_iterations, xtol, gtol, LOSS_CODES[loss], f_scale)
 
 
 def _registered(loss: str, title: str):
