@@ -61,15 +61,18 @@ from anchorplan.positioning._lm_layout import (
 from anchorplan.positioning._lsq_common import (
     BLOCK,
     bounding_box_diagonal,
+    CAUCHY,
     CHUNK,
     CONVERGED,
     DAMPING_FLOOR,
     FASTMATH,
+    HUBER,
     INITIAL_DAMPING,
     largest_norm,
     LINEAR,
     NOISE_FACTOR,
     RUNNING,
+    SOFT_L1,
     STEP_BACK,
     STOPPED,
     TRUST_GROW,
@@ -382,8 +385,15 @@ def _lm_kernel(
             if active == 0:
                 break
             _lm_step_phase(state, lo0, lo1, lo2, hi0, hi1, hi2, has_bounds, xtol, gtol)
+            # One call site per loss, each with its code as a constant: the inlined phase is then
+            # specialised to that loss (a loss read at run time inside the lane loops cost the
+            # robust solves a third of their speed; same arithmetic, same answers).
             if loss == LINEAR:
                 _lm_evaluate_phase(state, lane_ranges, ax, ay, az)
+            elif loss == HUBER:
+                _lm_robust_evaluate_phase(state, lane_ranges, ax, ay, az, HUBER, f_scale)
+            elif loss == SOFT_L1:
+                _lm_robust_evaluate_phase(state, lane_ranges, ax, ay, az, SOFT_L1, f_scale)
             else:
-                _lm_robust_evaluate_phase(state, lane_ranges, ax, ay, az, loss, f_scale)
+                _lm_robust_evaluate_phase(state, lane_ranges, ax, ay, az, CAUCHY, f_scale)
             _lm_update_phase(state, limit)
