@@ -76,8 +76,10 @@ def _threads_for(n_problems: int) -> Iterator[None]:
 # Lane state of ``_score_kernel``: per-lane fields at fixed offsets (× BLOCK), and per anchor and
 # lane the residual and unit vector (``cache[(4k + field)·BLOCK + j]``, fields ``_SE`` … ``_SUZ``).
 _SX, _SY, _SZ, _STOTAL, _SA00, _SA01, _SA02, _SA11, _SA12, _SA22 = (f * BLOCK for f in range(10))
-_SC00, _SC01, _SC02, _SC11, _SC12, _SC22, _SDET, _SCOUNT, _SBEST, _SWORST = (f * BLOCK for f in range(10, 20))
-_SFIELDS = 20 * BLOCK
+_SC00, _SC01, _SC02, _SC11, _SC12, _SC22, _SDET, _SINVDET, _SDOF, _SCOUNT, _SBEST, _SWORST = (
+    f * BLOCK for f in range(10, 22)
+)
+_SFIELDS = 22 * BLOCK
 _SE, _SUX, _SUY, _SUZ = range(4)
 
 
@@ -87,9 +89,10 @@ def _score_kernel(ax, ay, az, ranges, positions, worst, score, usable):
     and the usable-anchor count.
 
     ``BLOCK`` problems at a time, one per lane, anchors outside (as the LM lane kernel): the first
-    pass stores each residual and unit vector, the second reuses them for the leverages. The
-    operations per problem are those of a scalar loop over its anchors in index order (a masked
-    anchor adds +0.0 to the sums), so the scores do not depend on the lanes.
+    pass stores each residual and unit vector, the second reuses them for the leverages and
+    compares ``t_k²`` (one division per anchor). The operations per problem are those of a
+    scalar loop over its anchors in index order (a masked anchor adds +0.0 to the sums), so the
+    scores do not depend on the lanes.
     """
     n_problems = ranges.shape[0]
     n_anchors = ranges.shape[1]
@@ -131,11 +134,12 @@ def _score_kernel(ax, ay, az, ranges, positions, worst, score, usable):
                     dy = lane[_SY + j] - ayk
                     dz = lane[_SZ + j] - azk
                     d = np.sqrt(dx * dx + dy * dy + dz * dz)
+                    inv_d = 1.0 / d
                     e = d - r
                     e = e if use else 0.0
-                    ux = dx / d if use else 0.0
-                    uy = dy / d if use else 0.0
-                    uz = dz / d if use else 0.0
+                    ux = dx * inv_d if use else 0.0
+                    uy = dy * inv_d if use else 0.0
+                    uz = dz * inv_d if use else 0.0
                     cache[cached + _SE * BLOCK + j] = e
                     cache[cached + _SUX * BLOCK + j] = ux
                     cache[cached + _SUY * BLOCK + j] = uy
@@ -165,6 +169,8 @@ def _score_kernel(ax, ay, az, ranges, positions, worst, score, usable):
                 lane[_SC12 + j] = a01 * a02 - a00 * a12
                 lane[_SC22 + j] = a00 * a11 - a01 * a01
                 lane[_SDET + j] = a00 * c00 + a01 * c01 + a02 * c02
+                lane[_SINVDET + j] = 1.0 / lane[_SDET + j]
+                lane[_SDOF + j] = lane[_SCOUNT + j] - 4.0
             for k in range(n_anchors):
                 row = k * BLOCK
                 cached = 4 * k * BLOCK
@@ -184,13 +190,14 @@ def _score_kernel(ax, ay, az, ranges, positions, worst, score, usable):
                         ux * (c00 * ux + c01 * uy + c02 * uz)
                         + uy * (c01 * ux + c11 * uy + c12 * uz)
                         + uz * (c02 * ux + c12 * uy + c22 * uz)
-                    ) / lane[_SDET + j]
-                    keep = 1.0 - leverage
-                    scatter = (lane[_STOTAL + j] - e * e / keep) / (lane[_SCOUNT + j] - 4.0)
-                    spread = np.sqrt(scatter * keep)
-                    t = abs(e) / spread if scatter > 0.0 else (np.inf if e != 0.0 else 0.0)
-                    better = use & (leverage < LEVERAGE_CEILING) & (t > lane[_SBEST + j])
-                    lane[_SBEST + j] = t if better else lane[_SBEST + j]
+                    ) * lane[_SINVDET + j]
+                    # t² = e² / (s_(k)² (1 − h)) = (n − 4) e² / (S (1 − h) − e²): one division, no
+                    # square root per anchor (the largest t² is rooted once, below).
+                    squared = e * e
+                    left = lane[_STOTAL + j] * (1.0 - leverage) - squared
+                    t2 = lane[_SDOF + j] * squared / left if left > 0.0 else (np.inf if e != 0.0 else 0.0)
+                    better = use & (leverage < LEVERAGE_CEILING) & (t2 > lane[_SBEST + j])
+                    lane[_SBEST + j] = t2 if better else lane[_SBEST + j]
                     lane[_SWORST + j] = float(k) if better else lane[_SWORST + j]
             for j in range(BLOCK):
                 i = first + j
@@ -206,7 +213,7 @@ def _score_kernel(ax, ay, az, ranges, positions, worst, score, usable):
                     and lane[_SDET + j] > 0.0
                 )
                 worst[i] = int(lane[_SWORST + j]) if scored else -1
-                score[i] = lane[_SBEST + j] if scored else 0.0
+                score[i] = np.sqrt(lane[_SBEST + j]) if scored else 0.0
 
 
 class Scores(NamedTuple):
