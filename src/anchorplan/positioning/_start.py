@@ -168,7 +168,7 @@ def _linear_rule(anchors: np.ndarray, bounds: np.ndarray | None, rank_tolerance:
 @njit(parallel=True, cache=True)
 def _linear_start_kernel(ranges, rule_of_row, mode, pseudo_inverse, squared_centred, mean_squared_centred,
                          centroid, direction, out):
-    """Row by row (a start never depends on its batch): q = −½ C⁺ (r² − ‖c‖²) over the row's usable anchors.
+    """Row by row (a start never depends on its batch): q = −½ C⁺ (r² − ‖c‖²) over its usable anchors.
 
     Row i follows rule ``rule_of_row[i]`` (one per usable-anchor pattern; ``pseudo_inverse``
     ``(P, 3, K)`` and ``squared_centred`` ``(P, K)`` with the pattern's anchors in their columns),
