@@ -9,16 +9,15 @@ core's L2 cache while a block of placements reads them.
 from __future__ import annotations
 
 import math
-from functools import cache
 
 import numpy as np
 from numba import njit, prange
 
+from anchorplan.placement._chi3 import MEAN_CHI3, biased_tags, chi3_cdf
+from anchorplan.placement._flatness import may_be_flat, plane
+
 #: J entries xx, yy, zz, xy, xz, yz [1/m²], then the bias information u β / v: x, y, z [1/m].
 PAIR_FIELDS = 9
-#: F_χ₃ table: cells on [0, CDF_END]; 1 − F_χ₃(9) < 1e-17, so the table ends there.
-CDF_CELLS = 2048
-CDF_END = 9.0
 #: Most placements per block (small batches use smaller blocks to keep every thread busy),
 #: tag points per tile.
 BLOCK = 64
@@ -26,138 +25,6 @@ TILE = 48
 
 #: Usable ranges a 3-D solve needs: a tag with fewer in a placement is a failed localization.
 MIN_USABLE = 4
-
-#: E[r] for r ~ χ₃ [-]: the mean norm of a standard 3-D normal, √(8/π).
-MEAN_CHI3 = math.sqrt(8.0 / math.pi)
-_SQRT_2_OVER_PI = math.sqrt(2.0 / math.pi)
-
-
-@cache
-def chi3_table() -> np.ndarray:
-    """Cubic Hermite table of F_χ₃ on [0, CDF_END]: rows x, F_χ₃(x) = erf(x/√2) − √(2/π) x e^{-x²/2}, density."""
-    from scipy.special import erf
-
-    x = np.linspace(0.0, CDF_END, CDF_CELLS + 1)
-    cdf = erf(x / math.sqrt(2.0)) - _SQRT_2_OVER_PI * x * np.exp(-0.5 * x * x)
-    pdf = _SQRT_2_OVER_PI * x * x * np.exp(-0.5 * x * x)
-    table = np.ascontiguousarray(np.stack([x, cdf, pdf]))
-    table.setflags(write=False)
-    return table
-
-
-@njit(cache=True, inline="always")
-def _chi3_cdf(x, table):
-    # Cubic Hermite interpolation with exact slopes (error < 1e-11), branch-free so that loops
-    # over tag points vectorise (gathers), where erf and exp would be scalar library calls.
-    # Past the table's end F_χ₃ is 1 to double precision, as is its last node.
-    n_cells = table.shape[1] - 1
-    s = min(max(x, 0.0), CDF_END) * (n_cells / CDF_END)
-    i = min(int(s), n_cells - 1)
-    u = s - i
-    u2 = u * u
-    u3 = u2 * u
-    h = CDF_END / n_cells
-    return ((2.0 * u3 - 3.0 * u2 + 1.0) * table[1, i] + (u3 - 2.0 * u2 + u) * h * table[2, i]
-            + (3.0 * u2 - 2.0 * u3) * table[1, i + 1] + (u3 - u2) * h * table[2, i + 1])
-
-
-@njit(cache=True)
-def _plane(points, index_row):
-    """Smallest eigenvalue of the anchors' scatter matrix and its unit eigenvector (the normal)."""
-    n = index_row.size
-    cx = cy = cz = 0.0
-    for k in range(n):
-        a = index_row[k]
-        cx += points[a, 0]
-        cy += points[a, 1]
-        cz += points[a, 2]
-    cx /= n
-    cy /= n
-    cz /= n
-    s00 = s11 = s22 = s01 = s02 = s12 = 0.0
-    for k in range(n):
-        a = index_row[k]
-        dx, dy, dz = points[a, 0] - cx, points[a, 1] - cy, points[a, 2] - cz
-        s00 += dx * dx
-        s11 += dy * dy
-        s22 += dz * dz
-        s01 += dx * dy
-        s02 += dx * dz
-        s12 += dy * dz
-    # Closed-form eigenvalues of a symmetric 3×3 matrix (Smith 1961).
-    q = (s00 + s11 + s22) / 3.0
-    p1 = s01 * s01 + s02 * s02 + s12 * s12
-    p2 = (s00 - q) ** 2 + (s11 - q) ** 2 + (s22 - q) ** 2 + 2.0 * p1
-    if p2 <= 1e-300:
-        return 0.0 if q <= 0.0 else q, 0.0, 0.0, 1.0, cx, cy, cz
-    p = math.sqrt(p2 / 6.0)
-    b00, b11, b22 = (s00 - q) / p, (s11 - q) / p, (s22 - q) / p
-    b01, b02, b12 = s01 / p, s02 / p, s12 / p
-    r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02))
-    r = min(1.0, max(-1.0, r))
-    phi = math.acos(r) / 3.0
-    smallest = q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
-    # The eigenvector is orthogonal to the rows of S − λI: the largest cross product of two rows.
-    r0 = (s00 - smallest, s01, s02)
-    r1 = (s01, s11 - smallest, s12)
-    r2 = (s02, s12, s22 - smallest)
-    best = -1.0
-    nx = ny = 0.0
-    nz = 1.0
-    for u, v in ((r0, r1), (r0, r2), (r1, r2)):
-        x = u[1] * v[2] - u[2] * v[1]
-        y = u[2] * v[0] - u[0] * v[2]
-        z = u[0] * v[1] - u[1] * v[0]
-        norm = x * x + y * y + z * z
-        if norm > best:
-            best, nx, ny, nz = norm, x, y, z
-    if best <= 1e-300:
-        # A double smallest eigenvalue (collinear anchors): any plane through the line.
-        row = r0 if abs(r0[0]) + abs(r0[1]) + abs(r0[2]) > 0 else (r1 if abs(r1[0]) + abs(r1[1]) + abs(r1[2]) > 0 else r2)
-        nx, ny, nz = row[1] - row[2], row[2] - row[0], row[0] - row[1]
-        if abs(nx) + abs(ny) + abs(nz) == 0.0:
-            nx, ny, nz = 0.0, -row[2], row[1]
-        best = nx * nx + ny * ny + nz * nz
-    scale = 1.0 / math.sqrt(best)
-    nx, ny, nz = nx * scale, ny * scale, nz * scale
-    # The Rayleigh quotient nᵀSn is accurate to second order in the normal's error, where the
-    # closed-form eigenvalue loses digits to cancellation for thin sets.
-    rayleigh = (s00 * nx * nx + s11 * ny * ny + s22 * nz * nz
-                + 2.0 * (s01 * nx * ny + s02 * nx * nz + s12 * ny * nz))
-    return max(rayleigh, 0.0), nx, ny, nz, cx, cy, cz
-
-
-@njit(cache=True, inline="always")
-def _may_be_flat(points, index_row, tolerance):
-    """False when the anchors' smallest principal variance λ₁ surely exceeds tolerance² (cheap).
-
-    With λ₁ ≤ λ₂ ≤ λ₃ of the scatter S (eigenvalues n times the variances), λ₂λ₃ ≤ (tr S/2)², so
-    det S > n tolerance² (tr S/2)² ⇒ λ₁ > n tolerance²: not coplanar, no eigen-solve needed.
-    """
-    n = index_row.size
-    cx = cy = cz = 0.0
-    for k in range(n):
-        a = index_row[k]
-        cx += points[a, 0]
-        cy += points[a, 1]
-        cz += points[a, 2]
-    cx /= n
-    cy /= n
-    cz /= n
-    s00 = s11 = s22 = s01 = s02 = s12 = 0.0
-    for k in range(n):
-        a = index_row[k]
-        dx, dy, dz = points[a, 0] - cx, points[a, 1] - cy, points[a, 2] - cz
-        s00 += dx * dx
-        s11 += dy * dy
-        s22 += dz * dz
-        s01 += dx * dy
-        s02 += dx * dz
-        s12 += dy * dz
-    det = s00 * (s11 * s22 - s12 * s12) - s01 * (s01 * s22 - s12 * s02) + s02 * (s01 * s12 - s11 * s02)
-    half_trace = 0.5 * (s00 + s11 + s22)
-    # 1e-9 of the bound's scale absorbs the rounding of det for exactly flat sets.
-    return det <= n * tolerance * tolerance * half_trace * half_trace + 1e-9 * half_trace**3
 
 
 @njit(cache=True)
@@ -179,7 +46,7 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
     origin = np.empty((n_p, 3))
     for i in range(n_p):
         p = start + i
-        smallest, nx, ny, nz, cx, cy, cz = _plane(points, index_sets[p])
+        smallest, nx, ny, nz, cx, cy, cz = plane(points, index_sets[p])
         planarity[p] = math.sqrt(smallest / n_k)
         coplanar[p] = planarity[p] <= tolerance
         normal[i, 0], normal[i, 1], normal[i, 2] = nx, ny, nz
@@ -284,7 +151,7 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
                         for j in range(n_th):
                             level = thresholds[j]
                             for t in range(nt):
-                                tf[j, t] += w * _chi3_cdf(level * inv_s[t], table)
+                                tf[j, t] += w * chi3_cdf(level * inv_s[t], table)
             if has_bias:
                 n_sel = 0
                 for t in range(nt):
@@ -293,8 +160,8 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
                         selected[n_sel] = t
                         n_sel += 1
                 if n_sel > 0:
-                    _biased_tags(cov, acc, selected[:n_sel], dirs, dirs_w, radii, radii_w, thresholds, table,
-                                 scratch, tm, tf)
+                    biased_tags(cov, acc, selected[:n_sel], dirs, dirs_w, radii, radii_w, thresholds, table,
+                                scratch, tm, tf)
             total = 0.0
             for t in range(nt):
                 value = tm[t]
@@ -313,8 +180,8 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
                             subset[c] = index_sets[p, k]
                             c += 1
                     flat = False
-                    if _may_be_flat(points, subset[:c], tolerance):
-                        smallest, nx, ny, nz, ox, oy, oz = _plane(points, subset[:c])
+                    if may_be_flat(points, subset[:c], tolerance):
+                        smallest, nx, ny, nz, ox, oy, oz = plane(points, subset[:c])
                         flat = math.sqrt(smallest / c) <= tolerance
                 mirror = 0.0
                 if flat:
@@ -350,68 +217,6 @@ def _screen_block(terms, points, on_counts, index_sets, start, stop, tags, delta
         logdet[p] /= n_t
         for j in range(n_th):
             frac[p, j] /= n_t
-
-
-@njit(cache=True)
-def _biased_tags(cov, acc, selected, dirs, dirs_w, radii, radii_w, thresholds, table, scratch, tm, tf):
-    """E‖e‖ and P(‖e‖ ≤ ε) of e = b + L z along the rays of the full sphere rule, for the tags
-    ``selected`` of a tile (their results replace tm, tf).
-
-    b = C g and L (C = L Lᵀ) per tag first; then direction by direction, the tags innermost so
-    that the loops vectorise (each tag's sums still run over directions and radii in order).
-    """
-    n = selected.size
-    n_th = thresholds.size
-    b0, b1, b2, bb = scratch[0], scratch[1], scratch[2], scratch[3]
-    l00, l10, l20, l11, l21, l22 = scratch[4], scratch[5], scratch[6], scratch[7], scratch[8], scratch[9]
-    aa, be, mean = scratch[10], scratch[11], scratch[12]
-    for s in range(n):
-        t = selected[s]
-        c00, c11, c22, c01, c02, c12 = cov[0, t], cov[1, t], cov[2, t], cov[3, t], cov[4, t], cov[5, t]
-        g0, g1, g2 = acc[6, t], acc[7, t], acc[8, t]
-        b0[s] = c00 * g0 + c01 * g1 + c02 * g2
-        b1[s] = c01 * g0 + c11 * g1 + c12 * g2
-        b2[s] = c02 * g0 + c12 * g1 + c22 * g2
-        # Cholesky factor L of C; the floors guard rounding in a near-singular C.
-        l00[s] = math.sqrt(c00)
-        l10[s] = c01 / l00[s]
-        l20[s] = c02 / l00[s]
-        l11[s] = math.sqrt(max(c11 - l10[s] * l10[s], 1e-300))
-        l21[s] = (c12 - l20[s] * l10[s]) / l11[s]
-        l22[s] = math.sqrt(max(c22 - l20[s] * l20[s] - l21[s] * l21[s], 1e-300))
-        bb[s] = b0[s] * b0[s] + b1[s] * b1[s] + b2[s] * b2[s]
-        mean[s] = 0.0
-        for j in range(n_th):
-            scratch[16 + j, s] = 0.0
-    for m in range(dirs.shape[0]):
-        x, y, z = dirs[m, 0], dirs[m, 1], dirs[m, 2]
-        wm = dirs_w[m]
-        for s in range(n):
-            w0 = l00[s] * x
-            w1 = l10[s] * x + l11[s] * y
-            w2 = l20[s] * x + l21[s] * y + l22[s] * z
-            aa[s] = w0 * w0 + w1 * w1 + w2 * w2
-            be[s] = b0[s] * w0 + b1[s] * w1 + b2[s] * w2
-        for i in range(radii.size):
-            r = radii[i]
-            for s in range(n):
-                mean[s] += wm * radii_w[i] * math.sqrt(max(aa[s] * r * r + 2.0 * be[s] * r + bb[s], 0.0))
-        for j in range(n_th):
-            level2 = thresholds[j] * thresholds[j]
-            for s in range(n):
-                # ‖b + r w‖² ≤ ε² ⇔ aa r² + 2 be r + bb − ε² ≤ 0: r between the two roots.
-                disc = be[s] * be[s] - aa[s] * (bb[s] - level2)
-                if disc > 0.0:
-                    root = math.sqrt(disc)
-                    r_hi = (-be[s] + root) / aa[s]
-                    if r_hi > 0.0:
-                        r_lo = max((-be[s] - root) / aa[s], 0.0)
-                        scratch[16 + j, s] += wm * (_chi3_cdf(r_hi, table) - _chi3_cdf(r_lo, table))
-    for s in range(n):
-        t = selected[s]
-        tm[t] = mean[s]
-        for j in range(n_th):
-            tf[j, t] = scratch[16 + j, s]
 
 
 @njit(parallel=True, cache=True)

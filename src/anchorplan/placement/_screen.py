@@ -48,8 +48,9 @@ import numpy as np
 
 from anchorplan._errors import InputError
 from anchorplan.models._device import DeviceModel
+from anchorplan.placement._chi3 import MEAN_CHI3, chi3_table
 from anchorplan.placement._effects import PairEffects, check_effects
-from anchorplan.placement._kernel import BLOCK, MEAN_CHI3, PAIR_FIELDS, chi3_table, screen_kernel
+from anchorplan.placement._kernel import BLOCK, PAIR_FIELDS, screen_kernel
 from anchorplan.placement._rules import (
     DEFAULT_FRACTION_ORDER,
     DEFAULT_RADIAL_NODES,
