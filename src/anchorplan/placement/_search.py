@@ -20,7 +20,8 @@ import numpy as np
 
 from anchorplan.placement._constraints import Constraints, check_options
 from anchorplan.placement._effects import check_effects
-from anchorplan.placement._screen import ScreenResult, ScreenSetup, make_setup, pair_terms, screen_indexed
+from anchorplan.placement._screen import ScreenResult, screen_indexed
+from anchorplan.placement._screen_inputs import ScreenSetup, make_setup, pair_terms
 
 #: Objectives (lower key is better for all; see :func:`objective_keys`).
 OBJECTIVES: tuple[str, ...] = ("mean-error", "log-det", "coverage")
