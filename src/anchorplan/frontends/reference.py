@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import typing
 from typing import Any
 
@@ -33,8 +34,8 @@ def _strip_annotated(text: str) -> str:
 def _type_name(annotation: Any) -> str:
     text = repr(annotation) if not isinstance(annotation, type) else annotation.__name__
     text = _strip_annotated(text)
-    for noise in ("typing.", "anchorplan.models._scenario.", "anchorplan.models._device."):
-        text = text.replace(noise, "")
+    # the models' private modules (anchorplan.models._scenario., ._domain., ...) are noise to a reader
+    text = re.sub(r"anchorplan\.models\._\w+\.", "", text.replace("typing.", ""))
     return text.replace("NoneType", "None").replace("|", "or")
 
 

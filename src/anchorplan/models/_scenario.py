@@ -3,141 +3,26 @@
 from __future__ import annotations
 
 from functools import cached_property
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
-from pydantic import (
-    BaseModel,
-    ConfigDict,
-    Field,
-    ValidationInfo,
-    field_validator,
-    model_serializer,
-    model_validator,
-)
+from pydantic import Field, ValidationInfo, field_validator, model_serializer, model_validator
 
 # the submodules, not the package: anchorplan.environment imports the models first (import cycle)
 from anchorplan.environment._base import BoxEnvironment
 from anchorplan.environment._site import Site
 from anchorplan.environment._site_environment import SiteEnvironment
-from anchorplan.geometry import WALLS, in_plane_axes
 from anchorplan.models._device import DeviceModel
-from anchorplan.models._types import (
-    Coordinate, Flag, Integer, Name, NonNegative, Point, PositiveMetres, Real, without_defaults,
-)
+from anchorplan.models._domain import AnchorPlaces, Domain, PlaneArea, TagRegion
+from anchorplan.models._tag_motion import TagMotion
+from anchorplan.models._types import Flag, Frozen, Integer, Name, NonNegative, PositiveMetres, Real, without_defaults
+
+# Domain, TagRegion, PlaneArea and TagMotion live in their own modules and are importable from here as before.
+__all__ = ["AnchorCount", "AnchorPlaces", "Arrangement", "Domain", "Energy", "PlaneArea", "Scenario", "Simulation",
+           "TagMotion", "TagRegion", "Target"]
 
 
-class _Frozen(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
-
-
-class Domain(_Frozen):
-    """The localization domain: an axis-aligned box."""
-
-    size: tuple[PositiveMetres, PositiveMetres, PositiveMetres] = Field(
-        description="Box size along x, y, z [m]; each > 0."
-    )
-    origin: Point = Field(default=(0.0, 0.0, 0.0), description="Corner with the smallest x, y, z [m].")
-
-    @property
-    def minimum(self) -> np.ndarray:
-        """Corner with the smallest coordinates (3,) [m]."""
-        return np.asarray(self.origin, float)
-
-    @property
-    def maximum(self) -> np.ndarray:
-        """Corner with the largest coordinates (3,) [m]."""
-        return self.minimum + np.asarray(self.size, float)
-
-    @property
-    def environment(self) -> BoxEnvironment:
-        """The box as an environment (nothing inside it to cross)."""
-        return BoxEnvironment(self.minimum, self.maximum)
-
-    @property
-    def bounds(self) -> np.ndarray:
-        """(2, 3) array [m]: minimum and maximum corners."""
-        return self.environment.bounds
-
-    def contains(self, points: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
-        """Whether each point (n, 3) [m] is inside the box (faces included)."""
-        return self.environment.contains(points, tolerance)
-
-
-class TagRegion(_Frozen):
-    """Where tags are localized: a uniform grid over a sub-box, or explicit points."""
-
-    minimum: Point | None = Field(default=None, description="Region corner, smallest x, y, z [m]; default: the domain's.")
-    maximum: Point | None = Field(default=None, description="Region corner, largest x, y, z [m]; default: the domain's.")
-    counts: tuple[Integer, Integer, Integer] | None = Field(default=None, description="Grid points along x, y, z [-], each ≥ 1.")
-    spacing: PositiveMetres | None = Field(default=None, description="Target grid spacing [m], used when counts is not given.")
-    layout: Literal["cell-centres", "inclusive", "interior"] = Field(
-        default="cell-centres",
-        description="'cell-centres': centres of equal cells (no tag on a wall); 'inclusive': edge to edge; "
-        "'interior': equally spaced with the walls as excluded end points.",
-    )
-    points: tuple[Point, ...] | None = Field(default=None, description="Explicit tag points [m]; replaces the grid.")
-
-    @field_validator("counts")
-    @classmethod
-    def _positive_counts(cls, counts: tuple[int, int, int] | None) -> tuple[int, int, int] | None:
-        if counts is not None and min(counts) < 1:
-            raise ValueError("every count must be ≥ 1")
-        return counts
-
-    @model_validator(mode="after")
-    def _one_definition(self) -> "TagRegion":
-        if self.points is not None and (self.counts or self.spacing):
-            raise ValueError("give either points or a grid (counts / spacing), not both")
-        if self.points is not None and len(self.points) == 0:
-            raise ValueError("points is empty")
-        return self
-
-
-class PlaneArea(_Frozen):
-    """A rectangular area of one face of the domain with a regular grid of candidate anchor places."""
-
-    plane: Literal["x-min", "x-max", "y-min", "y-max", "floor", "ceiling"] = Field(
-        description="Face of the box: the walls x-min, x-max, y-min, y-max; floor (z-min) and ceiling "
-        "(z-max) only where anchors may be mounted there."
-    )
-    extent: dict[Literal["x", "y", "z"], tuple[Coordinate, Coordinate]] = Field(
-        default_factory=dict,
-        description="{axis: [low, high]} [m] for the face's two in-plane axes; a missing axis spans the face.",
-    )
-    counts: tuple[Integer, Integer] | None = Field(
-        default=None, description="Grid points along the two in-plane axes (x before y before z) [-], edges included."
-    )
-    spacing: PositiveMetres | None = Field(default=None, description="Target grid spacing [m] when counts is not given (default 1 m).")
-
-    @model_validator(mode="after")
-    def _axes_of_plane(self) -> "PlaneArea":
-        allowed = in_plane_axes(self.plane)
-        for axis, (low, high) in self.extent.items():
-            if axis not in allowed:
-                raise ValueError(f"axis {axis!r} is not in plane {self.plane} (its axes are {allowed[0]}, {allowed[1]})")
-            if high < low:
-                raise ValueError(f"extent {axis}: high {high} is below low {low}")
-        if self.counts is not None and min(self.counts) < 1:
-            raise ValueError("counts must be ≥ 1")
-        return self
-
-
-def _default_areas() -> tuple[PlaneArea, ...]:
-    return tuple(PlaneArea(plane=wall) for wall in WALLS)  # type: ignore[arg-type]
-
-
-class AnchorPlaces(_Frozen):
-    """The places anchors may be mounted: grids on areas of faces, and explicit points."""
-
-    areas: tuple[PlaneArea, ...] = Field(
-        default_factory=_default_areas,
-        description="Areas of faces with candidate grids; default the four walls, 1 m spacing.",
-    )
-    points: tuple[Point, ...] = Field(default=(), description="Further explicit candidate places [m].")
-
-
-class Arrangement(_Frozen):
+class Arrangement(Frozen):
     """A named way to choose N anchors from the places, for each N."""
 
     strategy: str = Field(description="Registered arrangement strategy (see `anchorplan strategies`) or 'package.module:function'.")
@@ -150,7 +35,7 @@ class Arrangement(_Frozen):
         return self.label or self.strategy
 
 
-class AnchorCount(_Frozen):
+class AnchorCount(Frozen):
     """How many anchors to try."""
 
     minimum: Integer = Field(default=4, ge=1, description="Least number of anchors [-]; 4 for 3-D.")
@@ -175,7 +60,7 @@ def _default_cdf_thresholds() -> tuple[float, ...]:
     return tuple(round(0.1 * i, 10) for i in range(1, 11))
 
 
-class Target(_Frozen):
+class Target(Frozen):
     """Accuracy a user needs (paper Sec. III-A 3, eq. 3)."""
 
     error_thresholds: tuple[PositiveMetres, ...] = Field(
@@ -191,7 +76,7 @@ class Target(_Frozen):
     confidence: Real = Field(default=0.95, gt=0.0, lt=1.0, description="Confidence level of the ECDF limits [-].")
 
 
-class Energy(_Frozen):
+class Energy(Frozen):
     """Energy and time of one localization (the paper's KPIs 2 and 3).
 
     The defaults are illustrative orders of magnitude for a DW1000-class two-way-ranging
@@ -217,7 +102,7 @@ class Energy(_Frozen):
         return self.overhead_time + n_anchors * n_repeats * self.range_time
 
 
-class Simulation(_Frozen):
+class Simulation(Frozen):
     """How ranges are simulated, fused and solved."""
 
     repeats: tuple[Integer, ...] = Field(default=(100,), min_length=1, description="Repeated measurements per anchor–tag ranging [-]; several values are several combinations.")
@@ -257,35 +142,7 @@ class Simulation(_Frozen):
         return values
 
 
-class TagMotion(_Frozen):
-    """Tags that move while they range: each repeat becomes one epoch along a track.
-
-    Repeat r is the epoch at t_r = r / update_rate [s]. Each tag point's track passes through
-    it at constant ``speed`` and is centred on it (the mean of the epochs' true positions is the
-    tag point), so the fused error compares the estimates with the true position at each epoch:
-    'mean-position' gives |mean_r (p̂_r − p_r)|; with ``repeats: [1]`` that is the single-epoch
-    error a moving tag sees ('mean-range' averages the ranges along the track and compares
-    the one solve with the tag point, the track's centre). 'straight': along ``heading`` in the x–y plane; 'random-walk': from
-    a random heading that turns by N(0, turn²) per epoch (tracks may leave the tag region).
-    The device's ``motion`` terms (latency, motion σ, outliers, correlation time) act on it.
-    """
-
-    speed: NonNegative = Field(description="Tag speed [m/s], constant along the track.")
-    update_rate: Annotated[Real, Field(gt=0.0)] = Field(
-        default=10.0, description="Localizations per second [Hz]: epoch r is at t = r / update_rate [s]."
-    )
-    path: Literal["straight", "random-walk"] = Field(
-        default="straight", description="Track kind [-]: a straight line along heading, or a random walk."
-    )
-    heading: Real = Field(
-        default=0.0, description="Direction of straight tracks [deg], in the x–y plane, counter-clockwise from +x."
-    )
-    turn: NonNegative = Field(
-        default=30.0, description="Random walk: standard deviation of the heading change per epoch [deg]."
-    )
-
-
-class Scenario(_Frozen):
+class Scenario(Frozen):
     """A design problem: the inputs of Fig. 1, validated before anything runs."""
 
     name: Name = Field(default="scenario", description="Short name (≤ 64 characters, no '/'); used for the default results folder.")
@@ -432,4 +289,3 @@ class Scenario(_Frozen):
         if len(set(labels)) != len(labels):
             raise InputError("arrangements", labels, "labels must be unique (set 'label')")
         return self
-

@@ -46,14 +46,18 @@ Name = Annotated[str, Field(min_length=1, max_length=MAX_NAME_LENGTH), AfterVali
 Point = tuple[Coordinate, Coordinate, Coordinate]
 
 
-class Options(BaseModel):
+class Frozen(BaseModel):
+    """Base of the value models: frozen, no unknown keys, no infinite or NaN numbers."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+
+class Options(Frozen):
     """Base of the option models of pipeline steps (strategies, solvers): frozen, no unknown keys.
 
     A step declares its options as such a model (``strategy.options_model``); they are
     validated against it, by field path, before the step runs.
     """
-
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 def without_defaults(data: Any, defaults: dict[str, Any]) -> Any:
