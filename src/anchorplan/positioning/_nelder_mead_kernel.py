@@ -127,28 +127,21 @@ def _solve_one(anchors, r, x0, low, high, has_bounds, maxiter, maxfun, xatol, fa
             elif fxr < fsim[2]:
                 _replace_worst(sim, fsim, xr0, xr1, xr2, fxr)
             else:
-                shrink = False
-                if fxr < fsim[3]:
-                    xc0, xc1, xc2 = _trial(1 + psi * rho, psi * rho, xbar0, xbar1, xbar2, sim, low, high, has_bounds)
-                    if nfev >= cap:
-                        break
-                    nfev += 1
-                    fxc = point_cost(xc0, xc1, xc2, anchors, r)
-                    if fxc <= fxr:
-                        _replace_worst(sim, fsim, xc0, xc1, xc2, fxc)
-                    else:
-                        shrink = True
+                # Contraction: outside the simplex if the reflection beat the worst vertex, else
+                # inside (scipy's (1 − ψ) x̄ + ψ x_worst: a − (−b)·x is a + b·x exactly in IEEE arithmetic).
+                outside = fxr < fsim[3]
+                if outside:
+                    a, b = 1 + psi * rho, psi * rho
                 else:
-                    # scipy's (1 − ψ) x̄ + ψ x_worst: a − (−b)·x is a + b·x exactly in IEEE arithmetic.
-                    xcc0, xcc1, xcc2 = _trial(1 - psi, -psi, xbar0, xbar1, xbar2, sim, low, high, has_bounds)
-                    if nfev >= cap:
-                        break
-                    nfev += 1
-                    fxcc = point_cost(xcc0, xcc1, xcc2, anchors, r)
-                    if fxcc < fsim[3]:
-                        _replace_worst(sim, fsim, xcc0, xcc1, xcc2, fxcc)
-                    else:
-                        shrink = True
+                    a, b = 1 - psi, -psi
+                xc0, xc1, xc2 = _trial(a, b, xbar0, xbar1, xbar2, sim, low, high, has_bounds)
+                if nfev >= cap:
+                    break
+                nfev += 1
+                fxc = point_cost(xc0, xc1, xc2, anchors, r)
+                shrink = not (fxc <= fxr if outside else fxc < fsim[3])
+                if not shrink:
+                    _replace_worst(sim, fsim, xc0, xc1, xc2, fxc)
                 if shrink:
                     aborted = False
                     for j in range(1, N_VERTICES):
