@@ -14,16 +14,18 @@ how many that is.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from anchorplan.geometry import outside_hull, planarity
 from anchorplan.models._device import DeviceModel
 from anchorplan.models._scenario import Scenario, Target
-from anchorplan.pipeline._evaluate import GroupOutcome
 from anchorplan.ranging import ideal_ranges, lost_pairs
 from anchorplan.statistics import ecdf, ecdf_limits, error_summary, expanded_uncertainty_of_mean, localization_errors
+
+if TYPE_CHECKING:  # only annotated: importing _evaluate would load the solvers (and scipy.stats) for every reader of results
+    from anchorplan.pipeline._evaluate import GroupOutcome
 
 #: Anchors thinner than this [m] (smallest principal std) count as one plane.
 COPLANAR_TOLERANCE = 1e-3
