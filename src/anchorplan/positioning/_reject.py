@@ -28,7 +28,6 @@ import numba
 import numpy as np
 from numba import njit, prange
 from pydantic import Field, Strict
-from scipy.stats import t as student_t
 
 from anchorplan.positioning._lsq_common import BLOCK, CHUNK, GTOL, MAX_ITERATIONS, XTOL
 from anchorplan.positioning._mask import MIN_USABLE_3D
@@ -324,6 +323,10 @@ def levenberg_marquardt_reject(
         limit = np.full(n_anchors + 1, float(threshold))
     else:
         # One quantile per anchor count (at most K + 1 of them), not one scipy call per problem.
+        # scipy.stats is imported here, not with the package: it costs ≈ 0.4 s of every
+        # `anchorplan design` start-up, and only this solver needs it.
+        from scipy.stats import t as student_t
+
         counts = np.arange(n_anchors + 1)
         limit = student_t.isf(significance / (2.0 * np.maximum(counts, 1)), np.maximum(counts - 4, 1))
     # Residuals are scored at a Huber answer: a least-squares answer is pulled towards a gross
