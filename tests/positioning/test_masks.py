@@ -62,26 +62,30 @@ def test_masked_solve_equals_the_solve_with_those_anchors_deleted(solver, multis
         np.testing.assert_array_equal(result.cost[rows], deleted.cost)
 
 
-@pytest.mark.parametrize("solver", sorted(SOLVERS))
-def test_too_few_usable_anchors_is_unlocalizable(solver, rng):
-    """Three usable ranges: NaN in 3-D; solved when the bounds pin z (a planar solve needs 3)."""
+@pytest.mark.parametrize(("solver", "multistart"), VARIANTS)
+def test_too_few_usable_anchors_is_unlocalizable(solver, multistart, rng):
+    """Three, two, one or no usable ranges: NaN in 3-D (never an exception); solved when the
+    bounds pin z and three are left (a planar solve needs 3)."""
     anchors = LAYOUTS["walls"](6, rng)
     points = tag_points(20, rng)
     points[:, 2] = 1.0
     ranges = np.linalg.norm(points[:, None, :] - anchors, axis=2)
     ranges[:5, 3:] = np.nan  # three left
     ranges[5:7, :] = np.nan  # none left
-    ranges[7, 4] = np.nan  # five left
-    result = locate(anchors, ranges, solver, bounds=ROOM, full_output=True)
-    assert result.n_unlocalizable == 7
-    np.testing.assert_array_equal(result.unlocalizable, np.arange(20) < 7)
-    assert np.all(np.isnan(result.positions[:7])) and np.all(np.isnan(result.cost[:7]))
-    assert not np.any(result.converged[:7]) and np.all(result.iterations[:7] == 0)
-    assert np.all(np.isfinite(result.positions[7:]))
+    ranges[7:9, 2:] = np.nan  # two left
+    ranges[9, 1:] = np.nan  # one left
+    ranges[10, 4] = np.nan  # five left
+    result = locate(anchors, ranges, solver, bounds=ROOM, full_output=True, multistart=multistart)
+    assert result.n_unlocalizable == 10
+    np.testing.assert_array_equal(result.unlocalizable, np.arange(20) < 10)
+    assert np.all(np.isnan(result.positions[:10])) and np.all(np.isnan(result.cost[:10]))
+    assert not np.any(result.converged[:10]) and np.all(result.iterations[:10] == 0)
+    assert np.all(np.isfinite(result.positions[10:]))
     planar_box = ROOM.copy()
     planar_box[:, 2] = 1.0
-    planar = locate(anchors, ranges, solver, bounds=planar_box, full_output=True)
-    assert planar.n_unlocalizable == 2
+    planar = locate(anchors, ranges, solver, bounds=planar_box, full_output=True, multistart=multistart)
+    assert planar.n_unlocalizable == 5
+    np.testing.assert_array_equal(planar.unlocalizable, (np.arange(20) >= 5) & (np.arange(20) < 10))
     # Noise-free ranges at the pinned height: three anchors fix (x, y).
     np.testing.assert_allclose(planar.positions[:5], points[:5], atol=1e-3)
 

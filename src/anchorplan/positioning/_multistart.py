@@ -102,11 +102,13 @@ def mirror_multistart(
         Flat ``(M,)`` result; iterations count both runs.
     """
     first = solver(anchor_positions, ranges, initial, bounds, **options)
-    # Each problem is mirrored across the plane of its usable anchors (NaN ranges mask anchors).
+    # Each problem is mirrored across the plane of its usable anchors (NaN ranges mask anchors);
+    # fewer than three span no plane (and localize nothing): their answer is kept as it is.
     restart = by_usable_pattern(
         np.asarray(anchor_positions, dtype=np.float64),
         np.asarray(ranges, dtype=np.float64),
-        lambda anchors, _, positions: mirror_across_anchor_plane(anchors, positions, bounds),
+        lambda anchors, _, positions: (mirror_across_anchor_plane(anchors, positions, bounds)
+                                       if len(anchors) >= 3 else positions),
         first.positions,
     )
     # A NaN first answer (NaN ranges) gives a NaN restart; keep the original start there.

@@ -137,6 +137,11 @@ def _linear_rule(anchors: np.ndarray, bounds: np.ndarray | None, rank_tolerance:
     n_anchors = anchors.shape[0]
     if n_anchors == 0:
         return _LinearRule(_NO_ANCHORS, np.zeros((3, 0)), np.zeros(0), 0.0, np.full(3, np.nan), np.zeros(3))
+    if n_anchors < 3:
+        # one or two usable anchors fix no point (a row the solvers then report unlocalizable);
+        # their centroid is the start, as for anchors that all coincide
+        return _LinearRule(_CENTROID, np.zeros((3, n_anchors)), np.zeros(n_anchors), 0.0, anchors.mean(axis=0),
+                           np.zeros(3))
     plane = anchor_plane(anchors)
     centred = anchors - plane.centroid
     rank = int(np.sum(plane.spreads > rank_tolerance * plane.spreads[0])) if plane.spreads[0] > 0 else 0
