@@ -13,6 +13,7 @@ from __future__ import annotations
 import multiprocessing
 import pickle
 import signal
+import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Sequence
@@ -98,14 +99,17 @@ class ProcessExecutor:
         kept = self._pool is not None
         self.stats.slots = self.workers if kept else min(self.workers, len(gather.submissions))
         pool = self._pool if kept else self._start(self.stats.slots)
+        workers: list = []
         try:
             pending = {pool.submit(run_submission, submission) for submission in gather.submissions}
+            # held here: once the pool breaks, its manager thread may already have forgotten them
+            workers = list((getattr(pool, "_processes", None) or {}).values())
             while pending:
                 finished, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for future in finished:
                     gather.add(future.result())
         except BrokenProcessPool:
-            ended = _exit_codes(pool)
+            ended = _exit_codes(workers)
             _stop(pool)
             self._pool = None
             raise RunError(f"a worker process ended abruptly ({_describe_exit(ended)}); "
@@ -128,10 +132,18 @@ def _check_pickles(submission) -> None:
                          "define custom steps as module-level functions, or use executor 'serial'") from None
 
 
-def _exit_codes(pool: ProcessPoolExecutor) -> list[int]:
-    """Exit codes of the pool's workers that have ended (negative: the signal that ended them)."""
-    processes = (getattr(pool, "_processes", None) or {}).values()
-    return [p.exitcode for p in processes if p.exitcode is not None]
+#: How long a broken pool's workers are waited for, for their exit codes [s].
+EXIT_CODE_WAIT = 2.0
+
+
+def _exit_codes(workers: list) -> list[int]:
+    """Exit codes of the workers that have ended (negative: the signal that ended them)."""
+    # The pool's manager thread reaps its workers too, so a dead one's exit code may be set a
+    # moment late: wait for them a little (the manager ends the rest of a broken pool anyway).
+    deadline = time.monotonic() + EXIT_CODE_WAIT
+    for process in workers:
+        process.join(timeout=max(0.0, deadline - time.monotonic()))
+    return [process.exitcode for process in workers if process.exitcode is not None]
 
 
 def _describe_exit(codes: list[int]) -> str:
