@@ -106,20 +106,24 @@ def refuse_overwriting_inputs(
         if where.is_dir() and any(where.iterdir()) and not all((where / m).is_file() for m in RESULTS_MARKERS):
             raise InputError(option, str(target), "is a folder that is neither empty nor an anchorplan results "
                              "folder; it would be replaced whole — choose a new or empty folder")
+    probed: set[Path] = set()  # a results folder and its checkpoint share a parent: one probe
     for option, target in {**(files or {}), **(folders or {}), **(scratch or {})}.items():
-        _refuse_unwritable(option, target)
+        _refuse_unwritable(option, target, probed)
 
 
-def _refuse_unwritable(option: str, target: Path) -> None:
+def _refuse_unwritable(option: str, target: Path, probed: set[Path]) -> None:
     """Refuse an output whose folder cannot be written, before any work (not after an hour's run).
 
     Writers create the missing folders on the way and stage beside the target, so the test is
     a real one — a probe folder made and removed in the nearest existing ancestor of the target's
     folder — because permission bits alone do not tell (a read-only mount, ``/sys``, a full quota).
+    Folders already in ``probed`` passed; the ones that pass here are added to it.
     """
     where = _resolved(target).parent
     while not where.exists() and where != where.parent:
         where = where.parent
+    if where in probed:
+        return
     if not where.is_dir():
         raise InputError(option, str(target), f"cannot be created: {where} is a file, not a folder")
     try:
@@ -127,3 +131,4 @@ def _refuse_unwritable(option: str, target: Path) -> None:
     except OSError as exc:
         raise InputError(option, str(target), f"cannot be written: {where} refuses new files "
                          f"({exc.strerror or exc}) — choose a writable location") from None
+    probed.add(where)
