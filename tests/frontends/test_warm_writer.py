@@ -102,13 +102,12 @@ def test_a_writer_task_is_a_named_call_that_pickles(tmp_path):
 
 
 DESIGN_SCRIPT = """
+import atexit
 import sys
 from anchorplan.frontends.cli import main
-try:
-    main()
-except SystemExit as stop:
-    assert not stop.code, stop.code
-print("matplotlib imported here:", "matplotlib" in sys.modules)
+# main() ends the process (cli.leave), running the exit functions first
+atexit.register(lambda: print("matplotlib imported here:", "matplotlib" in sys.modules))
+main()
 """
 
 

@@ -7,6 +7,7 @@ its input, while it computes — ends the command with one line on stderr and ex
 
 from __future__ import annotations
 
+import os
 import sys
 
 EXIT_INTERRUPTED = 130  # _app.EXIT_INTERRUPTED; defined here too, for before _app is imported
@@ -35,18 +36,50 @@ except KeyboardInterrupt:
 
 
 def main() -> None:
-    """Run the CLI."""
+    """Run the CLI, then end the process (:func:`leave`): it never returns."""
+    code: object = 0
     try:
         app()
     except KeyboardInterrupt:  # while typer builds the command tree
         _interrupted()
-        raise SystemExit(EXIT_INTERRUPTED) from None
+        code = EXIT_INTERRUPTED
     except SystemExit as stop:
         # typer ends a Ctrl-C while it parses the arguments with a silent exit 130; a
         # command says so itself (_app.reports_input_errors)
         if stop.code == EXIT_INTERRUPTED and not _app.interruption_reported:
             _interrupted()
-        raise
+        code = stop.code
+    leave(code)
+
+
+def leave(code: object) -> None:
+    """End the process with ``code`` (a :class:`SystemExit` code) once the command has finished.
+
+    What an interpreter's normal exit does for others runs first: the non-daemon threads are
+    joined and the exit functions run (:mod:`atexit`: multiprocessing's, logging's, temporary
+    folders'), then stdout and stderr are flushed. What is skipped is the teardown after that:
+    freeing every module and object one by one, ≈ 0.25 s of a design run's 2–3 s (numba's and
+    pandas' module graphs), with every file long written and closed.
+    """
+    import atexit
+    import contextlib
+    import threading
+
+    with contextlib.suppress(Exception):
+        threading._shutdown()  # type: ignore[attr-defined]  (what Py_Finalize calls first)
+    atexit._run_exitfuncs()
+    if code is None:
+        status = 0
+    elif isinstance(code, int):
+        status = code
+    else:  # SystemExit("message"): printed, exit 1, as Python does
+        with contextlib.suppress(Exception):
+            sys.stderr.write(f"{code}\n")
+        status = 1
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):  # a closed pipe (``| head``): nothing left to say
+            stream.flush()
+    os._exit(status)
 
 
 if __name__ == "__main__":  # python -m anchorplan.frontends.cli
