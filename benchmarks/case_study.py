@@ -200,14 +200,22 @@ BREAKDOWN = textwrap.dedent(
             mark("writers waited for")
         results.side_by_side = marked_side_by_side
     command.long_lived_imports = marked_imports
+    def report():
+        mark("folder swapped in, summary printed")
+        print("BREAKDOWN")
+        for (_, w0, c0, t0, k0), (name, w, c, t, k) in zip(marks, marks[1:]):
+            print(f"{name}|{w - w0:.3f}|{c - c0:.3f}|{t - t0:.3f}|{k - k0:.3f}")
+    leave = getattr(cli, "leave", None)  # main() ends the process through cli.leave (since b56ffb5)
+    if leave is not None:
+        def marked_leave(code):
+            report()
+            leave(code)
+        cli.leave = marked_leave
     try:
         cli.main()
     except SystemExit:
         pass
-    mark("folder swapped in, summary printed")
-    print("BREAKDOWN")
-    for (_, w0, c0, t0, k0), (name, w, c, t, k) in zip(marks, marks[1:]):
-        print(f"{name}|{w - w0:.3f}|{c - c0:.3f}|{t - t0:.3f}|{k - k0:.3f}")
+    report()
     """
 )
 
