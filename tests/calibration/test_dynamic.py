@@ -77,6 +77,32 @@ def test_combined_runs_keep_their_own_anchors_and_clock():
     # The second run's ranges, shifted in time, still see their own truth at their own anchors.
     np.testing.assert_allclose(both.select(second).distances(0.0)[0],
                                b.select((b.time - 0.5 >= b.truth_time[0]) & (b.time + 0.2 <= b.truth_time[-1])).distances(0.0)[0])
+    np.testing.assert_array_equal(both.select(second).anchor_run, [0, 0, 0, 0, 1, 1, 1, 1])
+
+
+def test_a_run_offset_shared_by_its_anchors_is_not_anchor_spread():
+    # Two runs drawn alike, the second with every range 0.2 m longer: the spread of the anchors'
+    # means is the within-run one, as for each run alone, not the 0.1 m the shift would add.
+    a, b = (synthetic_run(_device(), duration=30.0, seed=s) for s in (3, 4))
+    shifted = type(b)(b.time, b.anchor, b.range + 0.2, b.anchors, b.truth_time, b.truth)
+    alone = [fit_motion(r, _device(), n_replicates=0).anchor_spread.value for r in (a, b)]
+    both = fit_motion([a, shifted], _device(), n_replicates=0).anchor_spread.value
+    assert both == pytest.approx(np.sqrt(np.mean(np.square(alone))), rel=0.1)
+    assert both < 0.06
+
+
+def test_weibull_outliers_are_fitted_with_their_shape_and_reach_the_device_file():
+    truth = dict(TRUTH, outlier_probability=0.03, outlier_scale=2.0, outlier_shape=2.0)
+    device = _device(**truth)
+    fit = fit_motion(synthetic_run(device, duration=120.0, seed=5), device, n_replicates=30, tails="positive",
+                     outlier_shape=True)
+    assert fit.positive_shape.low <= 2.0 <= fit.positive_shape.high
+    assert fit.positive_shape.low > 1.0  # an exponential (k = 1) is ruled out
+    assert fit.positive_scale.low <= 2.0 <= fit.positive_scale.high
+    assert fit.outlier_probability.low <= 0.03 <= fit.outlier_probability.high
+    assert motion_terms(fit).outlier_shape == pytest.approx(fit.positive_shape.value)
+    exponential = fit_motion(synthetic_run(device, duration=120.0, seed=5), device, n_replicates=0, tails="positive")
+    assert exponential.positive_shape.value == 1.0 and motion_terms(exponential).outlier_shape == 1.0
 
 
 def test_device_file_terms():

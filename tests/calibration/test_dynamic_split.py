@@ -53,3 +53,19 @@ def test_the_common_variance_is_not_clipped_at_zero():
         assert independent_variance(mix.sigma**2, split.common) > mix.sigma**2 or split.common >= 0
         values.append(split.common)
     assert min(values) < 0 < max(values)
+
+
+def test_anchor_spread_pools_the_runs_about_their_own_means():
+    from types import SimpleNamespace
+
+    from anchorplan.calibration._dynamic_split import anchor_spread
+
+    means = np.array([0.01, 0.03, -0.02, 0.10, 0.12, 0.14, 0.5])
+    runs = np.array([0, 0, 0, 1, 1, 1, 2])
+    anchor = np.array([0, 1, 2, 3, 4, 5])  # group 6 has no ranges
+    fake = SimpleNamespace(group_means=tuple(means))  # anchor_spread reads only the mixture's group means
+    # run 0 about 0.00667, run 1 about 0.12: Σ squares / (2 + 2)
+    squares = np.sum((means[:3] - means[:3].mean()) ** 2) + np.sum((means[3:6] - 0.12) ** 2)
+    assert anchor_spread(fake, anchor, None, runs) == pytest.approx(np.sqrt(squares / 4))
+    # one run: the sample standard deviation of the anchors' means
+    assert anchor_spread(fake, anchor, None) == pytest.approx(np.std(means[:6], ddof=1))

@@ -103,6 +103,22 @@ def test_outlier_fraction_and_size(kind):
         assert excess.max() <= scale
 
 
+@pytest.mark.parametrize("shape", [0.7, 2.5])
+def test_weibull_outlier_excess_follows_its_cdf_on_the_same_uniforms(shape):
+    from scipy import stats
+
+    scale = 3.0
+    device = _device(outlier_probability=0.1, outlier_scale=scale, outlier_shape=shape)
+    excess = _outlier_excess(device, 400, 50)
+    hit = excess > 1e-12
+    # 1 − exp(−(x/s)^k) for the Weibull excess s (−ln(1 − u))^(1/k)
+    assert stats.kstest(excess[hit], lambda x: 1.0 - np.exp(-((x / scale) ** shape))).pvalue > 0.01
+    # the same outliers as the exponential, each excess its quantile mapped: x_k = s (x_1 / s)^(1/k)
+    exponential = _outlier_excess(_device(outlier_probability=0.1, outlier_scale=scale), 400, 50)
+    np.testing.assert_array_equal(hit, exponential > 1e-12)
+    np.testing.assert_allclose(excess[hit], scale * (exponential[hit] / scale) ** (1.0 / shape), rtol=1e-9, atol=1e-9)
+
+
 def test_motion_sigma_only_while_moving_and_grows_with_speed():
     n_tracks = 3000
     times = np.arange(3) * 0.1
@@ -199,10 +215,18 @@ def test_chunking_the_tracks_changes_nothing(mode):
     whole = motion_ranges(ANCHORS, tracks, times, device, keys, mode)
     parts = [motion_ranges(ANCHORS, tracks[i:i + 7], times, device, keys[i:i + 7], mode) for i in range(0, 23, 7)]
     np.testing.assert_array_equal(np.concatenate(parts), whole)
-    bursty = device.model_copy(update={"motion": device.motion.model_copy(update={"outlier_sign": "both", "outlier_burst_length": 3.0})})
+    bursty = device.model_copy(update={"motion": device.motion.model_copy(
+        update={"outlier_sign": "both", "outlier_burst_length": 3.0, "outlier_shape": 1.7})})
     whole = motion_ranges(ANCHORS, tracks, times, bursty, keys, mode)
     parts = [motion_ranges(ANCHORS, tracks[i:i + 7], times, bursty, keys[i:i + 7], mode) for i in range(0, 23, 7)]
     np.testing.assert_array_equal(np.concatenate(parts), whole)
+
+
+def test_an_exponential_outlier_shape_is_left_out_of_a_device_file():
+    assert "outlier_shape" not in MotionTerms(outlier_probability=0.1, outlier_scale=1.0).model_dump()
+    assert MotionTerms(outlier_probability=0.1, outlier_scale=1.0, outlier_shape=2.0).model_dump()["outlier_shape"] == 2.0
+    with pytest.raises(ValueError, match="outlier_shape"):
+        MotionTerms(outlier_shape=0.0)
 
 
 def test_outliers_need_a_scale():

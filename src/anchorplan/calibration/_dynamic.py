@@ -18,8 +18,9 @@ the core's split :mod:`._dynamic_split`, bootstrap blocks :mod:`._dynamic_blocks
   golden-section search between the grid neighbours of the best grid point;
 * mixture at L̂ (EM): a Gaussian core with one mean μ_k per anchor (μ, their average, is the
   bias in motion beyond the static line; their spread is the per-pair accuracy term) and one
-  σ, plus exponential tails of long and short ranges; each tail's weight and scale are then
-  re-estimated beyond 10 σ (:func:`_far_tails`), where only outliers lie;
+  σ, plus exponential tails of long and short ranges; each tail's weight and scale (and, with
+  ``outlier_shape``, its Weibull shape) are then re-estimated beyond 10 σ
+  (:func:`~._dynamic_tails.far_tails`), where only outliers lie;
 * the core σ split (:func:`~._dynamic_split.split_core`) into a part common to the anchors of an epoch (ranges
   grouped into epochs as ``validate`` does) — with a compact anchor cluster and a far tag an
   error of the truth projects nearly equally onto every range and moves the position little
@@ -47,6 +48,7 @@ the few blocks of a run; in √θ for the tails' probabilities, ln θ for their 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
@@ -56,6 +58,7 @@ from anchorplan.calibration._dynamic_blocks import block_starts, pair_weights, w
 from anchorplan.calibration._dynamic_intervals import motion_intervals
 from anchorplan.calibration._dynamic_mixture import Mixture, core_responsibility, fit_mixture, latency_profile
 from anchorplan.calibration._dynamic_outliers import tail_burst_lengths
+from anchorplan.calibration._dynamic_tails import FAR_TAIL, far_tails
 from anchorplan.calibration._dynamic_runs import RunRanges, combine_runs, residuals, static_variance
 from anchorplan.calibration._dynamic_serial import (
     chained_pairs,
@@ -100,7 +103,7 @@ class MotionFit:
 
     Every :class:`Estimate` holds the value and its block-bootstrap interval at
     ``confidence``. Units: latency, correlation_time, update_interval [s]; mean, anchor_spread,
-    sigma, sigma_in_motion, scales [m]; probabilities, rho [-]. ``mean`` is the core mean of
+    sigma, sigma_in_motion, scales [m]; probabilities, shapes, rho [-]. ``mean`` is the core mean of
     the residuals (the bias in motion beyond the static line), ``anchor_spread`` the standard
     deviation of the anchors' core means (compare A/√3), ``sigma`` the core scatter within an
     anchor, split into the part common to an epoch's anchors (``sigma_common``) and the
@@ -119,6 +122,8 @@ class MotionFit:
     positive_scale: Estimate
     negative_probability: Estimate
     negative_scale: Estimate
+    positive_shape: Estimate
+    negative_shape: Estimate
     positive_burst_length: Estimate
     negative_burst_length: Estimate
     rho: Estimate
@@ -141,15 +146,17 @@ class MotionFit:
         return Estimate(p.value + n.value, p.low + n.low, p.high + n.high)
 
     def dominant_tail(self) -> str:
-        """``"positive"`` or ``"negative"``: the tail with the larger mean excess per range, π · s
+        """``"positive"`` or ``"negative"``: the tail with the larger mean excess per range, π · λ Γ(1 + 1/k)
         — the outlier process that moves positions most often; not a handful of huge records
         (π·2s², the variance, would pick 0.02 % of ranges 45 m long over 0.6 % 6 m short on
         the DW1000 LOS runs)."""
-        def moment(p: Estimate, s: Estimate) -> float:
-            return p.value * s.value if p.value > 0 and np.isfinite(s.value) else 0.0
+        def moment(p: Estimate, s: Estimate, k: Estimate) -> float:
+            shape = k.value if np.isfinite(k.value) and k.value > 0 else 1.0
+            return p.value * s.value * math.gamma(1.0 + 1.0 / shape) if p.value > 0 and np.isfinite(s.value) else 0.0
 
-        positive = moment(self.positive_probability, self.positive_scale)
-        return "negative" if moment(self.negative_probability, self.negative_scale) > positive else "positive"
+        positive = moment(self.positive_probability, self.positive_scale, self.positive_shape)
+        negative = moment(self.negative_probability, self.negative_scale, self.negative_shape)
+        return "negative" if negative > positive else "positive"
 
     def estimates(self) -> dict[str, Estimate]:
         """Name → estimate, in report order."""
@@ -158,6 +165,7 @@ class MotionFit:
             "sigma_common": self.sigma_common, "sigma_independent": self.sigma_independent, "sigma_in_motion": self.sigma_in_motion,
             "positive_probability": self.positive_probability, "positive_scale": self.positive_scale,
             "negative_probability": self.negative_probability, "negative_scale": self.negative_scale,
+            "positive_shape": self.positive_shape, "negative_shape": self.negative_shape,
             "positive_burst_length": self.positive_burst_length, "negative_burst_length": self.negative_burst_length,
             "rho": self.rho, "correlation_time": self.correlation_time,
         }
@@ -247,35 +255,6 @@ def _warm_mixture(e: np.ndarray, group: np.ndarray, weights: np.ndarray, start: 
                        tolerance=_BOOT_TOLERANCE)
 
 
-FAR_TAIL = 10.0
-"""Outliers are counted beyond this many core σ from their anchor's core mean [-]."""
-
-
-def _far_tails(c: np.ndarray, sigma: float, weights: np.ndarray | None) -> dict[str, float]:
-    """Probability [-] and scale [m] of each exponential tail, estimated beyond T = FAR_TAIL · σ.
-
-    For a tail π · Exp(s) the excess beyond T is again Exp(s) (memorylessness) and its share
-    is π e^(−T/s): s = mean(x − T) over the residuals x beyond T (about the core mean),
-    π = share · e^(T/s). The EM's own tail also takes the core's shoulders (ranges 3–8 σ
-    out, which real devices have and a Gaussian lacks) and then simulates them as outliers of
-    the big tail's size; beyond T only the outliers count.
-    """
-    w = np.ones(c.size) if weights is None else weights
-    total = float(np.sum(w))
-    threshold = FAR_TAIL * sigma
-    out = {}
-    for side, excess in (("positive", c - threshold), ("negative", -c - threshold)):
-        beyond = excess > 0
-        n = float(np.sum(w[beyond]))
-        if n <= 0 or total <= 0:
-            out[f"{side}_probability"], out[f"{side}_scale"] = 0.0, float("nan")
-            continue
-        scale = float(np.sum(w[beyond] * excess[beyond]) / n)
-        out[f"{side}_probability"] = float(min(n / total * np.exp(threshold / scale), 1.0))
-        out[f"{side}_scale"] = scale
-    return out
-
-
 def fit_motion(
     data: RunRanges | Sequence[RunRanges],
     device: DeviceModel,
@@ -289,6 +268,7 @@ def fit_motion(
     bias_mode: str = "per-pair",
     epoch_window: float = 0.05,
     seed: int = 0,
+    outlier_shape: bool = False,
 ) -> MotionFit:
     """Fit latency, core σ and mean, outlier tails and correlation time to a moving tag's ranges.
 
@@ -315,6 +295,8 @@ def fit_motion(
         common part of an epoch's errors.
     seed : int
         Seed of the bootstrap.
+    outlier_shape : bool
+        Fit each tail's Weibull shape k (:mod:`._dynamic_tails`); False: exponential tails (k = 1).
 
     Returns
     -------
@@ -348,9 +330,9 @@ def fit_motion(
         split = split_core(e, sub.anchor, epoch, mix, weights)
         rho = independent_rho(split, epoch, (first, second), (first2, second2), pair_w)
         independent = independent_variance(mix.sigma**2, split.common, centring(rho))
-        tails = _far_tails(split.c, mix.sigma, weights)
+        tails = far_tails(split.c, mix.sigma, weights, outlier_shape)
         return {
-            "latency": lat, "mean": mix.mean, "anchor_spread": anchor_spread(mix, sub.anchor, weights),
+            "latency": lat, "mean": mix.mean, "anchor_spread": anchor_spread(mix, sub.anchor, weights, sub.anchor_run),
             "sigma": mix.sigma, "sigma_common": float(np.sqrt(max(split.common, 0.0))),
             "sigma_independent": float(np.sqrt(independent)),
             "sigma_in_motion": float(np.sqrt(max(independent - v_static, 0.0))),

@@ -19,7 +19,8 @@ def motion_terms(fit: MotionFit) -> MotionTerms:
     independent part beyond the static σ); correlation time as fitted (ρ₁ ≥ 1:
     ``MAX_CORRELATION_TIME``). Outliers: the simulator has one outlier process, exponential
     excess of one sign, so the device gets the *dominant* tail (:meth:`MotionFit.dominant_tail`,
-    the larger mean excess per range) with its probability, scale, sign ('long' for the
+    the larger mean excess per range) with its probability, scale, Weibull shape (1 unless
+    fitted), sign ('long' for the
     positive tail, 'short' for the negative one) and burst length (the fitted b̂, at least 1;
     1 when it is unknown); the other tail's share stays in the fit report. Bursts need
     p ≤ b / (b + 1); a larger p (not a real outlier process) keeps independent ranges.
@@ -29,6 +30,7 @@ def motion_terms(fit: MotionFit) -> MotionTerms:
     scale = getattr(fit, f"{tail}_scale").value
     tau = fit.correlation_time.value
     burst = getattr(fit, f"{tail}_burst_length").value
+    shape = getattr(fit, f"{tail}_shape").value
     burst = float(burst) if np.isfinite(burst) and burst > 1.0 and p <= burst / (burst + 1.0) else 1.0
     return MotionTerms(
         latency=max(float(fit.latency.value), 0.0),
@@ -38,6 +40,7 @@ def motion_terms(fit: MotionFit) -> MotionTerms:
         outlier_scale=float(scale) if p > 0 and np.isfinite(scale) else 0.0,
         outlier_sign="short" if tail == "negative" else "long",
         outlier_burst_length=burst,
+        outlier_shape=float(shape) if p > 0 and np.isfinite(shape) and shape > 0 else 1.0,
         correlation_time=float(min(tau, MAX_CORRELATION_TIME)) if not np.isnan(tau) else 0.0,
     )
 

@@ -13,7 +13,7 @@ the far-tail threshold has replicates whose tail probability comes out 10 × the
 θ* the replicates, k = n / block the blocks of the run; g the identity for latency, means and
 σ's, the variance-stabilising transforms for the outlier terms — g = √ for the probabilities
 (a count's variance grows as its mean), g = ln for the scales (an exponential mean's sd is
-the mean) — and the correlation time from the interval of ρ (τ = −Δt / ln ρ
+the mean) and the Weibull shapes — and the correlation time from the interval of ρ (τ = −Δt / ln ρ
 is monotone in ρ and far from normal: a ρ of 0.9 ± 0.01 is τ = 1 s +0.10 / −0.09, ρ → 1 is
 τ → ∞).
 
@@ -40,7 +40,7 @@ SIGNED = frozenset({"latency", "mean"})
 """Terms that may be negative; the others' intervals stop at 0."""
 SQRT_SCALE = frozenset({"positive_probability", "negative_probability"})
 """Terms whose interval is normal in √θ."""
-LOG_SCALE = frozenset({"positive_scale", "negative_scale"})
+LOG_SCALE = frozenset({"positive_scale", "negative_scale", "positive_shape", "negative_shape"})
 """Terms whose interval is normal in ln θ."""
 
 

@@ -32,6 +32,9 @@ class RunRanges:
     truth_time : (m,) array [s], strictly increasing
     truth : (m, 3) array [m]
         Ground truth; z replaced by the tag height in a planar run.
+    anchor_run : (K,) int array or None
+        Run of each anchor group when several runs are fitted together (:func:`combine_runs`);
+        None: one run.
     """
 
     time: np.ndarray
@@ -40,6 +43,7 @@ class RunRanges:
     anchors: np.ndarray
     truth_time: np.ndarray
     truth: np.ndarray
+    anchor_run: np.ndarray | None = None
 
     def positions(self, times: np.ndarray) -> np.ndarray:
         """Truth (…, 3) [m] linearly interpolated at ``times`` [s] (held at the ends)."""
@@ -59,7 +63,8 @@ class RunRanges:
 
     def select(self, keep: np.ndarray) -> "RunRanges":
         """The ranges where ``keep`` (n,) is true; the truth unchanged."""
-        return RunRanges(self.time[keep], self.anchor[keep], self.range[keep], self.anchors, self.truth_time, self.truth)
+        return RunRanges(self.time[keep], self.anchor[keep], self.range[keep], self.anchors, self.truth_time, self.truth,
+                         self.anchor_run)
 
 
 RUN_GAP = 100.0
@@ -73,20 +78,22 @@ def combine_runs(runs: Sequence[RunRanges], latency_span: tuple[float, float]) -
     per-pair accuracy term is drawn per run)."""
     low, high = latency_span
     offset, first_anchor = 0.0, 0
-    times, anchors, ranges, anchor_positions, truth_time, truth = [], [], [], [], [], []
-    for run in runs:
+    times, anchors, ranges, anchor_positions, truth_time, truth, anchor_run = [], [], [], [], [], [], []
+    for index, run in enumerate(runs):
         keep = (run.time - high >= run.truth_time[0]) & (run.time - low <= run.truth_time[-1])
         shift = offset - run.truth_time[0]
         times.append(run.time[keep] + shift)
         anchors.append(run.anchor[keep] + first_anchor)
         ranges.append(run.range[keep])
         anchor_positions.append(run.anchors)
+        anchor_run.append(np.full(run.anchors.shape[0], index))
         truth_time.append(run.truth_time + shift)
         truth.append(run.truth)
         first_anchor += run.anchors.shape[0]
         offset = float(truth_time[-1][-1]) + RUN_GAP
     return RunRanges(np.concatenate(times), np.concatenate(anchors), np.concatenate(ranges),
-                     np.concatenate(anchor_positions), np.concatenate(truth_time), np.concatenate(truth))
+                     np.concatenate(anchor_positions), np.concatenate(truth_time), np.concatenate(truth),
+                     np.concatenate(anchor_run))
 
 
 def run_ranges_from_experiment(experiment: Any, *, drop_invalid: bool = False) -> RunRanges:

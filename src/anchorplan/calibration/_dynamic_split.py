@@ -154,8 +154,22 @@ def independent_bins(data: RunRanges, device: DeviceModel, latency: float, e: np
     return tuple(out)
 
 
-def anchor_spread(mixture: Mixture, anchor: np.ndarray, weights: np.ndarray | None = None) -> float:
-    """Standard deviation [m] of the anchors' core means (those with ranges), ddof 1."""
+def anchor_spread(mixture: Mixture, anchor: np.ndarray, weights: np.ndarray | None = None,
+                  anchor_run: np.ndarray | None = None) -> float:
+    """Standard deviation [m] of the anchors' core means (those with ranges) about their run's mean.
+
+    With runs fitted together (``anchor_run`` (K,) the run of each anchor group) the pooled
+    within-run value, s² = Σ_runs Σ_k (μ_k − μ̄_run)² / Σ_runs (n_run − 1): an offset shared by all
+    anchors of a run (DW1000 LOS: run means −5.8 … +3.6 cm, anchors within a run 0.7–3.0 cm) is
+    common-mode, which moves a position little, while the per-pair accuracy term it would
+    otherwise enter is independent per anchor and multiplied by the geometry. One run: ddof 1.
+    """
     present = np.bincount(anchor, weights=weights, minlength=len(mixture.group_means)) > 0
-    means = np.asarray(mixture.group_means)[present]
-    return float(np.std(means, ddof=1)) if means.size > 1 else float("nan")
+    means = np.asarray(mixture.group_means)
+    runs = np.zeros(means.size, dtype=np.int64) if anchor_run is None else np.asarray(anchor_run, dtype=np.int64)
+    runs, means = runs[present], means[present]
+    n_runs = int(runs.max()) + 1 if runs.size else 0
+    counts = np.bincount(runs, minlength=n_runs)
+    centre = np.bincount(runs, means, minlength=n_runs) / np.maximum(counts, 1)
+    dof = int(np.sum(np.maximum(counts - 1, 0)))
+    return float(np.sqrt(np.sum((means - centre[runs]) ** 2) / dof)) if dof > 0 else float("nan")

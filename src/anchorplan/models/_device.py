@@ -18,7 +18,7 @@ OFF_VALUES: dict[str, Any] = {
 }
 
 #: Motion terms left out of a dump while off (device files written before them stay byte-identical).
-MOTION_OFF_VALUES: dict[str, Any] = {"outlier_sign": "long", "outlier_burst_length": 1.0}
+MOTION_OFF_VALUES: dict[str, Any] = {"outlier_sign": "long", "outlier_burst_length": 1.0, "outlier_shape": 1.0}
 
 #: Signs of the outlier excess (``MotionTerms.outlier_sign``), in the kernel's code order.
 OUTLIER_SIGNS: tuple[str, ...] = ("long", "short", "both")
@@ -75,6 +75,12 @@ class MotionTerms(BaseModel):
     )
     outlier_scale: NonNegativeMetres = Field(
         default=0.0, description="Outlier scale [m]: mean (exponential) or upper bound (uniform) of the excess."
+    )
+    outlier_shape: float = Field(
+        default=1.0, gt=0.0,
+        description="Weibull shape k [-] of an 'exponential' outlier excess: X = s (−ln(1 − u))^(1/k), survival "
+        "exp(−(x/s)^k), mean s Γ(1 + 1/k) [m]; 1: exponential of mean s; k > 1: a mode at s ((k − 1)/k)^(1/k), "
+        "fewer small excesses.",
     )
     outlier_sign: Literal["long", "short", "both"] = Field(
         default="long",

@@ -13,7 +13,8 @@ each off by default):
 3. Gaussian scatter σ_e = sqrt(σ(d_e)² + σ_m²·[v_e > v_still] + (σ_v v_e)²), times an AR(1)
    standard normal w_e = ρ_e w_(e−1) + sqrt(1 − ρ_e²) z_e, ρ_e = exp(−(t_e − t_(e−1))/τ),
    w_0 = z_0: every w_e is N(0, 1), lag-1 correlation ρ;
-4. outliers: with probability p an excess, exponential of mean s or uniform on [0, s], long (+),
+4. outliers: with probability p an excess, exponential of mean s (Weibull s (−ln(1 − u))^(1/k)
+   with shape k ≠ 1) or uniform on [0, s], long (+),
    short (−) or either; independent per range, or (burst length b > 1) per anchor a Markov
    on/off chain along the epochs: u_e < θ_e is on, θ_0 = p, θ_e = 1 − 1/b after an on epoch and
    q = p / (b (1 − p)) after an off one. The sign of 'both' is u_e < θ_e / 2 (given on, u_e/θ_e is
@@ -82,7 +83,7 @@ def _walk_headings(keys, n_points, turn):
 @njit(parallel=True, cache=True)
 def _motion_kernel(distances, times, speeds, keys, accuracy, offset, scale, edges, sigmas, per_pair, code,
                    samples, sigma_motion, sigma_speed, still, p_out, out_uniform, out_scale, tau,
-                   out_sign=0, burst=1.0):
+                   out_sign=0, burst=1.0, out_shape=1.0):
     n_tracks, n_epochs, n_anchors = distances.shape
     out = np.empty_like(distances)
     n_bins = sigmas.size
@@ -135,7 +136,12 @@ def _motion_kernel(distances, times, speeds, keys, accuracy, offset, scale, edge
                     on[k] = u_on < threshold
                     if on[k]:
                         u = unit_uniform(size_key, counter)
-                        excess = out_scale * u if out_uniform else -out_scale * math.log(1.0 - u)
+                        if out_uniform:
+                            excess = out_scale * u
+                        elif out_shape == 1.0:
+                            excess = -out_scale * math.log(1.0 - u)
+                        else:
+                            excess = out_scale * (-math.log(1.0 - u)) ** (1.0 / out_shape)
                         if out_sign == 1 or (out_sign == 2 and u_on < 0.5 * threshold):
                             excess = -excess
                         r += excess
@@ -240,7 +246,7 @@ def motion_ranges(
         float(terms.sigma_in_motion), float(terms.sigma_per_speed), float(terms.stationary_speed),
         float(terms.outlier_probability), OUTLIER_DISTRIBUTIONS.index(terms.outlier_distribution) == 1,
         float(terms.outlier_scale), float(terms.correlation_time),
-        OUTLIER_SIGNS.index(terms.outlier_sign), float(terms.outlier_burst_length),
+        OUTLIER_SIGNS.index(terms.outlier_sign), float(terms.outlier_burst_length), float(terms.outlier_shape),
     )
 
 
