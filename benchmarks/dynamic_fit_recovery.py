@@ -12,6 +12,7 @@ Usage::
     python benchmarks/dynamic_fit_recovery.py                  # 40 trials of 120 s, 100 replicates
     python benchmarks/dynamic_fit_recovery.py --trials 10 --duration 60 --replicates 50
     python benchmarks/dynamic_fit_recovery.py --correlation-time 0   # independent epochs
+    python benchmarks/dynamic_fit_recovery.py --outlier-shape 1.6    # Weibull outliers, shape fitted
 """
 
 from __future__ import annotations
@@ -36,12 +37,16 @@ def _trial(seed: int, truth: dict[str, float], duration: float, replicates: int,
     device = DeviceModel(name="synthetic", accuracy=0.05, sigma_bin_edges=(0.0, 50.0), sigma=(0.03,), bias_offset=0.05,
                          bias_scale=0.005, motion=MotionTerms(**truth))
     run = synthetic_run(device, duration=duration, seed=seed)
+    shaped = truth.get("outlier_shape", 1.0) != 1.0
     started = time.process_time()
-    fit = fit_motion(run, device, n_replicates=replicates, tails="positive", seed=seed, block_length=block_length)
+    fit = fit_motion(run, device, n_replicates=replicates, tails="positive", seed=seed, block_length=block_length,
+                     outlier_shape=shaped)
     cpu = time.process_time() - started
     estimates = {"latency": fit.latency, "sigma_in_motion": fit.sigma_in_motion,
                  "outlier_probability": fit.outlier_probability, "outlier_scale": fit.positive_scale,
                  "correlation_time": fit.correlation_time}
+    if shaped:
+        estimates["outlier_shape"] = fit.positive_shape
     return {k: (e.value, e.low, e.high) for k, e in estimates.items()}, cpu
 
 
@@ -55,6 +60,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--outlier-probability", type=float, default=0.01, help="[-]")
     parser.add_argument("--outlier-scale", type=float, default=1.0, help="[m]")
     parser.add_argument("--correlation-time", type=float, default=1.0, help="[s]")
+    parser.add_argument("--outlier-shape", type=float, default=1.0,
+                        help="Weibull shape k of the outlier excess [-]; ≠ 1: the fit fits k too (its coverage is shown).")
     parser.add_argument("--block-length", type=float, default=None, help="Bootstrap block [s] (default: the fit's).")
     parser.add_argument("--seed", type=int, default=0, help="First trial's seed.")
     parser.add_argument("--processes", type=int, default=1, help="Trials fitted in parallel (results do not depend on it).")
@@ -62,6 +69,8 @@ def main(argv: list[str] | None = None) -> int:
     truth = {"latency": args.latency, "sigma_in_motion": args.sigma_in_motion,
              "outlier_probability": args.outlier_probability, "outlier_scale": args.outlier_scale,
              "correlation_time": args.correlation_time}
+    if args.outlier_shape != 1.0:
+        truth["outlier_shape"] = args.outlier_shape
     seeds = range(args.seed, args.seed + args.trials)
     trial = partial(_trial, truth=truth, duration=args.duration, replicates=args.replicates, block_length=args.block_length)
     started = time.perf_counter()
@@ -75,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{args.trials} trials of {args.duration:g} s, {args.replicates} block-bootstrap replicates, "
           f"{cpu:.1f} s CPU per fit ({elapsed:.0f} s wall in all, {args.processes} process(es))")
     print(f"{'term':22s} {'truth':>8s} {'mean est.':>10s} {'sd est.':>9s} {'boot sd':>9s} {'covered':>8s} {'± s.e.':>7s}")
-    for name in TERMS:
+    for name in TERMS + (("outlier_shape",) if "outlier_shape" in truth else ()):
         value, low, high = (np.array([r[0][name][i] for r in results]) for i in range(3))
         covered = np.mean((low <= truth[name]) & (truth[name] <= high))
         # Half the interval's width / 1.96: the bootstrap's own standard deviation, widened as the fit widens it.

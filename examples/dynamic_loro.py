@@ -40,7 +40,8 @@ P95_TOLERANCE = 0.25
 
 
 def fit_condition_devices(folders: dict[str, Path], condition_of: dict[str, str], out: Path, replicates: int,
-                          tails: str = "both", in_sample: bool = False, outlier_shape: bool = True) -> dict[str, Path]:
+                          tails: str = "both", in_sample: bool = False, outlier_shape: bool = True,
+                          outlier_incomplete: bool = False) -> dict[str, Path]:
     """Run name → device file with motion terms fitted on the other runs of its condition (or on itself)."""
     from anchorplan.calibration._dynamic import fit_motion
     from anchorplan.calibration._dynamic_device import motion_device
@@ -54,7 +55,7 @@ def fit_condition_devices(folders: dict[str, Path], condition_of: dict[str, str]
         others = [name] if in_sample else [n for n in folders if n != name and condition_of[n] == condition_of[name]]
         device = experiments[name].device
         fit = fit_motion([ranges[n] for n in others], device, n_replicates=replicates, bias_mode="per-pair", tails=tails,
-                         outlier_shape=outlier_shape)
+                         outlier_shape=outlier_shape, outlier_incomplete=outlier_incomplete)
         target = out / "devices" / (name.replace("/", "-") + ".yaml")
         target.parent.mkdir(parents=True, exist_ok=True)
         fitted = motion_device(fit, device, f"dw1000-{condition_of[name].lower()}-without-{name.replace('/', '-').lower()}",
@@ -66,7 +67,9 @@ def fit_condition_devices(folders: dict[str, Path], condition_of: dict[str, str]
               f"σ_m {100 * fit.sigma_in_motion.value:.1f} cm, outliers {100 * fit.outlier_probability.value:.2f} %, "
               f"τ {fit.correlation_time.value:.2f} s, μ {100 * fit.mean.value:+.1f} cm, "
               f"short-outlier bursts {fit.negative_burst_length.value:.2f} ranges, shape {fit.negative_shape.value:.2f}, "
-              f"anchor spread {100 * fit.anchor_spread.value:.1f} cm", flush=True)
+              f"anchor spread {100 * fit.anchor_spread.value:.1f} cm"
+              + (f", short outliers in complete / incomplete epochs {100 * fit.by_epochs['negative_probability_complete'].value:.2f} / "
+                 f"{100 * fit.by_epochs['negative_probability_incomplete'].value:.2f} %" if fit.by_epochs else ""), flush=True)
     (out / "fits.json").write_text(json.dumps(fits, indent=2) + "\n")
     return devices
 
@@ -222,6 +225,9 @@ def main(argv: list[str] | None = None) -> int:
                         "when the between-run spread is taken away).")
     parser.add_argument("--exponential-outliers", action="store_true",
                         help="Fit exponential outlier tails (Weibull shape k = 1) instead of fitting k.")
+    parser.add_argument("--incomplete-outliers", action="store_true",
+                        help="Fit the outlier probability separately for epochs with and without a missing range "
+                        "(motion.outlier_probability_incomplete).")
     parser.add_argument("--devices", type=Path, default=None,
                         help="Reuse the motion devices of an earlier --out (its devices/ folder) instead of fitting.")
     args = parser.parse_args(argv)
@@ -247,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
         devices = {name: args.devices / (name.replace("/", "-") + ".yaml") for name in folders}
     else:
         devices = fit_condition_devices(folders, condition_of, out, args.replicates, args.tails, args.in_sample,
-                                        not args.exponential_outliers)
+                                        not args.exponential_outliers, args.incomplete_outliers)
 
     results: dict = {}
     for name, folder in folders.items():

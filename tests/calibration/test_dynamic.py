@@ -184,3 +184,16 @@ def test_distance_bins_without_ranges_borrow_from_the_nearest_bin_with_enough():
     assert v0 == v1 and v3 == v2
     # The kernel's σ does not depend on distance: both bins near √(0.03² + 0.05²).
     assert v1 == pytest.approx(np.hypot(0.03, 0.05), rel=0.15) and v2 == pytest.approx(np.hypot(0.03, 0.05), rel=0.15)
+
+
+def test_outlier_probability_split_by_the_epochs_completeness_reaches_the_device_file():
+    run = synthetic_run(_device(), duration=60.0, seed=6)
+    epoch = np.round(run.time / 0.1).astype(int)
+    keep = ~((run.anchor == 0) & (epoch % 4 == 0))  # every 4th epoch lacks anchor 0
+    fit = fit_motion(run.select(keep), _device(), n_replicates=0, tails="positive", outlier_incomplete=True)
+    p_c, p_i = fit.by_epochs["positive_probability_complete"].value, fit.by_epochs["positive_probability_incomplete"].value
+    # the kernel's outliers do not depend on the epochs: both near the true 1 %
+    assert p_c == pytest.approx(0.01, abs=0.006) and p_i == pytest.approx(0.01, abs=0.01)
+    terms = motion_terms(fit)
+    assert terms.outlier_probability == pytest.approx(p_c) and terms.outlier_probability_incomplete == pytest.approx(p_i)
+    assert motion_terms(fit_motion(run.select(keep), _device(), n_replicates=0, tails="positive")).outlier_probability_incomplete is None

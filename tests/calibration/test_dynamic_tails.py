@@ -3,7 +3,13 @@
 import numpy as np
 import pytest
 
-from anchorplan.calibration._dynamic_tails import FAR_TAIL, far_tails, weibull_tail
+from anchorplan.calibration._dynamic_tails import (
+    FAR_TAIL,
+    far_tails,
+    incomplete_epochs,
+    tail_probabilities_by_epochs,
+    weibull_tail,
+)
 
 
 def _residuals(rng, n, p, shape, scale, sigma=0.05):
@@ -45,3 +51,25 @@ def test_weibull_shape_scale_and_probability_are_recovered(shape):
     assert tails["negative_scale"] == pytest.approx(scale, rel=0.05)
     assert tails["negative_probability"] == pytest.approx(p, rel=0.06)
     assert tails["positive_probability"] == 0.0
+
+
+def test_incomplete_epochs_by_hand():
+    # two runs of 2 and 3 anchor groups; epochs 0, 1 of run 0, epochs 2, 3 of run 1
+    anchor = np.array([0, 1, 0, 2, 3, 4, 2, 4])
+    epoch = np.array([0, 0, 1, 2, 2, 2, 3, 3])
+    expected = [False, False, True, False, False, False, True, True]
+    np.testing.assert_array_equal(incomplete_epochs(anchor, epoch, np.array([0, 0, 1, 1, 1]), 5), expected)
+
+
+def test_tail_probability_split_by_epochs_by_hand():
+    sigma = 0.05
+    c = np.zeros(1000)
+    c[[1, 2, 3]] = -2.0  # three short outliers, two of them in the 100 incomplete ranges
+    incomplete = np.zeros(1000, bool)
+    incomplete[[1, 2] + list(range(900, 998))] = True
+    tails = far_tails(c, sigma, None)
+    split = tail_probabilities_by_epochs(c, sigma, None, incomplete, tails)
+    p = tails["negative_probability"]  # 3/1000 · e^(T/λ)
+    assert split["negative_probability_incomplete"] == pytest.approx(p * (2 / 100) / (3 / 1000))
+    assert split["negative_probability_complete"] == pytest.approx(p * (1 / 900) / (3 / 1000))
+    assert split["positive_probability_complete"] == 0.0

@@ -222,6 +222,43 @@ def test_chunking_the_tracks_changes_nothing(mode):
     np.testing.assert_array_equal(np.concatenate(parts), whole)
 
 
+def test_outliers_of_incomplete_epochs_take_their_own_probability():
+    n_tracks, n_epochs = 400, 50
+    incomplete = np.zeros(n_epochs, bool)
+    incomplete[::5] = True
+    tracks = _still_tracks(n_tracks, n_epochs)
+    times = np.arange(n_epochs) * 0.1
+    device = _device(outlier_probability=0.01, outlier_probability_incomplete=0.2, outlier_scale=2.0)
+    excess = motion_ranges(ANCHORS, tracks, times, device, _keys(n_tracks), incomplete=incomplete)
+    hit = excess - np.linalg.norm(tracks[0, 0] - ANCHORS, axis=-1) > 1e-12
+    for share, p in ((hit[:, incomplete].mean(), 0.2), (hit[:, ~incomplete].mean(), 0.01)):
+        n = hit[:, incomplete].size if p == 0.2 else hit[:, ~incomplete].size
+        assert share == pytest.approx(p, abs=4 * np.sqrt(p * (1 - p) / n))
+    # the same uniforms: an outlier of the complete epochs is one of p = 0.01 everywhere
+    plain = motion_ranges(ANCHORS, tracks, times, _device(outlier_probability=0.01, outlier_scale=2.0), _keys(n_tracks))
+    np.testing.assert_array_equal(excess[:, ~incomplete], plain[:, ~incomplete])
+    # without the epochs' completeness (a design), p_i is never used
+    np.testing.assert_array_equal(motion_ranges(ANCHORS, tracks, times, device, _keys(n_tracks)), plain)
+
+
+def test_tied_bursts_run_through_stretches_of_incomplete_epochs_only():
+    n_tracks, n_epochs, b, p_i = 300, 60, 3.0, 0.2
+    incomplete = (np.arange(n_epochs) % 12) >= 6  # stretches of 6 incomplete epochs
+    device = _device(outlier_probability=0.0, outlier_probability_incomplete=p_i, outlier_scale=2.0, outlier_burst_length=b)
+    tracks = _still_tracks(n_tracks, n_epochs)
+    r = motion_ranges(ANCHORS, tracks, np.arange(n_epochs) * 0.1, device, _keys(n_tracks), incomplete=incomplete)
+    hit = r - np.linalg.norm(tracks[0, 0] - ANCHORS, axis=-1) > 1e-12  # (T, E, K)
+    assert not hit[:, ~incomplete].any()
+    # started in the chain's stationary state: every incomplete epoch has share p_i, also the first
+    n = n_tracks * len(ANCHORS) * 5
+    for e in (6, 7, 11):
+        assert hit[:, e].mean() == pytest.approx(p_i, abs=4 * np.sqrt(p_i * (1 - p_i) / (n / 5)))
+    # within a stretch: on → on with 1 − 1/b
+    inside = incomplete[1:] & incomplete[:-1]
+    was_on = hit[:, :-1][:, inside]
+    assert hit[:, 1:][:, inside][was_on].mean() == pytest.approx(1 - 1 / b, abs=0.03)
+
+
 def test_an_exponential_outlier_shape_is_left_out_of_a_device_file():
     assert "outlier_shape" not in MotionTerms(outlier_probability=0.1, outlier_scale=1.0).model_dump()
     assert MotionTerms(outlier_probability=0.1, outlier_scale=1.0, outlier_shape=2.0).model_dump()["outlier_shape"] == 2.0

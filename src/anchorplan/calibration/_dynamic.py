@@ -58,7 +58,7 @@ from anchorplan.calibration._dynamic_blocks import block_starts, pair_weights, w
 from anchorplan.calibration._dynamic_intervals import motion_intervals
 from anchorplan.calibration._dynamic_mixture import Mixture, core_responsibility, fit_mixture, latency_profile
 from anchorplan.calibration._dynamic_outliers import tail_burst_lengths
-from anchorplan.calibration._dynamic_tails import FAR_TAIL, far_tails
+from anchorplan.calibration._dynamic_tails import FAR_TAIL, far_tails, incomplete_epochs, tail_probabilities_by_epochs
 from anchorplan.calibration._dynamic_runs import RunRanges, combine_runs, residuals, static_variance
 from anchorplan.calibration._dynamic_serial import (
     chained_pairs,
@@ -108,7 +108,9 @@ class MotionFit:
     deviation of the anchors' core means (compare A/√3), ``sigma`` the core scatter within an
     anchor, split into the part common to an epoch's anchors (``sigma_common``) and the
     independent part (``sigma_independent``, of which ``sigma_in_motion`` is what the static
-    σ does not explain).
+    σ does not explain). ``by_epochs`` (with ``outlier_incomplete``): each tail's probability
+    in complete epochs and in epochs lacking a range, ``{side}_probability_complete`` /
+    ``_incomplete``.
     """
 
     latency: Estimate
@@ -138,6 +140,7 @@ class MotionFit:
     tails: str
     profile: tuple[np.ndarray, np.ndarray] = field(repr=False)
     independent_bins: tuple[tuple[float, float, int, float], ...] = ()
+    by_epochs: dict[str, Estimate] = field(default_factory=dict)
 
     @property
     def outlier_probability(self) -> Estimate:
@@ -168,6 +171,7 @@ class MotionFit:
             "positive_shape": self.positive_shape, "negative_shape": self.negative_shape,
             "positive_burst_length": self.positive_burst_length, "negative_burst_length": self.negative_burst_length,
             "rho": self.rho, "correlation_time": self.correlation_time,
+            **self.by_epochs,
         }
 
     def report(self) -> dict[str, Any]:
@@ -269,6 +273,7 @@ def fit_motion(
     epoch_window: float = 0.05,
     seed: int = 0,
     outlier_shape: bool = False,
+    outlier_incomplete: bool = False,
 ) -> MotionFit:
     """Fit latency, core σ and mean, outlier tails and correlation time to a moving tag's ranges.
 
@@ -297,6 +302,9 @@ def fit_motion(
         Seed of the bootstrap.
     outlier_shape : bool
         Fit each tail's Weibull shape k (:mod:`._dynamic_tails`); False: exponential tails (k = 1).
+    outlier_incomplete : bool
+        Also split each tail's probability by epochs with and without a missing range
+        (:func:`~._dynamic_tails.tail_probabilities_by_epochs`; epochs as for the common part).
 
     Returns
     -------
@@ -317,6 +325,7 @@ def fit_motion(
     first2, second2 = chained_pairs(first, second, sub.time.size)
     v_static = static_variance(sub, device, bias_mode)
     epoch = epoch_labels(TimedRanges(sub.time, sub.anchor, sub.range), sub.anchors.shape[0], epoch_window)
+    incomplete = incomplete_epochs(sub.anchor, epoch, sub.anchor_run, sub.anchors.shape[0]) if outlier_incomplete else None
     n_group = np.bincount(sub.anchor)
     n_group = n_group[n_group > 0]
 
@@ -331,6 +340,8 @@ def fit_motion(
         rho = independent_rho(split, epoch, (first, second), (first2, second2), pair_w)
         independent = independent_variance(mix.sigma**2, split.common, centring(rho))
         tails = far_tails(split.c, mix.sigma, weights, outlier_shape)
+        if incomplete is not None:
+            tails.update(tail_probabilities_by_epochs(split.c, mix.sigma, weights, incomplete, tails))
         return {
             "latency": lat, "mean": mix.mean, "anchor_spread": anchor_spread(mix, sub.anchor, weights, sub.anchor_run),
             "sigma": mix.sigma, "sigma_common": float(np.sqrt(max(split.common, 0.0))),
@@ -361,8 +372,9 @@ def fit_motion(
     n_blocks = -(-n // block)
     bounds = motion_intervals(values, replicates, confidence, n_blocks, interval)
     estimates = {k: Estimate(v, *bounds[k]) for k, v in values.items()}
+    by_epochs = {k: estimates.pop(k) for k in list(estimates) if k.endswith(("_complete", "_incomplete"))}
     return MotionFit(
-        **estimates, update_interval=interval, static_sigma=float(np.sqrt(v_static)), n_ranges=int(n),
+        **estimates, by_epochs=by_epochs, update_interval=interval, static_sigma=float(np.sqrt(v_static)), n_ranges=int(n),
         duration=duration, block_length=float(block * duration / max(n, 1)), n_replicates=int(n_replicates),
         confidence=float(confidence), tails=tails, profile=(grid, loglik), independent_bins=bins,
     )

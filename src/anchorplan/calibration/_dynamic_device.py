@@ -20,10 +20,12 @@ def motion_terms(fit: MotionFit) -> MotionTerms:
     ``MAX_CORRELATION_TIME``). Outliers: the simulator has one outlier process, exponential
     excess of one sign, so the device gets the *dominant* tail (:meth:`MotionFit.dominant_tail`,
     the larger mean excess per range) with its probability, scale, Weibull shape (1 unless
-    fitted), sign ('long' for the
-    positive tail, 'short' for the negative one) and burst length (the fitted b̂, at least 1;
-    1 when it is unknown); the other tail's share stays in the fit report. Bursts need
-    p ≤ b / (b + 1); a larger p (not a real outlier process) keeps independent ranges.
+    fitted), sign ('long' for the positive tail, 'short' for the negative one) and burst length
+    (the fitted b̂, at least 1; 1 when it is unknown); the other tail's share stays in the fit
+    report. A fit with ``outlier_incomplete`` gives the tail's probability in complete epochs
+    as ``outlier_probability`` and in epochs lacking a range as
+    ``outlier_probability_incomplete``. Bursts need p ≤ b / (b + 1) (both p's); a larger p
+    (not a real outlier process) keeps independent ranges.
     """
     tail = fit.dominant_tail()
     p = getattr(fit, f"{tail}_probability").value
@@ -31,16 +33,25 @@ def motion_terms(fit: MotionFit) -> MotionTerms:
     tau = fit.correlation_time.value
     burst = getattr(fit, f"{tail}_burst_length").value
     shape = getattr(fit, f"{tail}_shape").value
-    burst = float(burst) if np.isfinite(burst) and burst > 1.0 and p <= burst / (burst + 1.0) else 1.0
+    p_i = None
+    if f"{tail}_probability_incomplete" in fit.by_epochs:
+        # the tail's rate split by the epochs' completeness: p in complete epochs, p_i in the others
+        split_c, split_i = fit.by_epochs[f"{tail}_probability_complete"].value, fit.by_epochs[f"{tail}_probability_incomplete"].value
+        if np.isfinite(split_c) and np.isfinite(split_i):
+            p, p_i = split_c, split_i
+    burst = (float(burst) if np.isfinite(burst) and burst > 1.0 and max(p, p_i or 0.0) <= burst / (burst + 1.0)
+             else 1.0)
+    has_size = np.isfinite(scale) and (p > 0 or (p_i or 0.0) > 0)
     return MotionTerms(
         latency=max(float(fit.latency.value), 0.0),
         sigma_in_motion=float(np.nan_to_num(fit.sigma_in_motion.value)),
-        outlier_probability=float(min(p, 1.0)) if p > 0 and np.isfinite(scale) else 0.0,
+        outlier_probability=float(min(p, 1.0)) if has_size else 0.0,
+        outlier_probability_incomplete=float(min(p_i, 1.0)) if p_i is not None and has_size else None,
         outlier_distribution="exponential",
-        outlier_scale=float(scale) if p > 0 and np.isfinite(scale) else 0.0,
+        outlier_scale=float(scale) if has_size else 0.0,
         outlier_sign="short" if tail == "negative" else "long",
         outlier_burst_length=burst,
-        outlier_shape=float(shape) if p > 0 and np.isfinite(shape) and shape > 0 else 1.0,
+        outlier_shape=float(shape) if has_size and np.isfinite(shape) and shape > 0 else 1.0,
         correlation_time=float(min(tau, MAX_CORRELATION_TIME)) if not np.isnan(tau) else 0.0,
     )
 

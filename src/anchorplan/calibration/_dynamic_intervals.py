@@ -38,7 +38,8 @@ from anchorplan.calibration._dynamic_serial import correlation_time
 
 SIGNED = frozenset({"latency", "mean"})
 """Terms that may be negative; the others' intervals stop at 0."""
-SQRT_SCALE = frozenset({"positive_probability", "negative_probability"})
+SQRT_SCALE = frozenset({"positive_probability", "negative_probability", "positive_probability_complete",
+                        "negative_probability_complete", "positive_probability_incomplete", "negative_probability_incomplete"})
 """Terms whose interval is normal in √θ."""
 LOG_SCALE = frozenset({"positive_scale", "negative_scale", "positive_shape", "negative_shape"})
 """Terms whose interval is normal in ln θ."""

@@ -83,3 +83,42 @@ def far_tails(c: np.ndarray, sigma: float, weights: np.ndarray | None, fit_shape
         out[f"{side}_scale"] = lam
         out[f"{side}_shape"] = k
     return out
+
+
+def incomplete_epochs(anchor: np.ndarray, epoch: np.ndarray, anchor_run: np.ndarray | None, n_groups: int) -> np.ndarray:
+    """(n,) bool: the range's epoch lacks a range of another anchor of its run.
+
+    ``anchor`` (n,) the ranges' anchor groups, ``epoch`` (n,) their epochs, ``anchor_run`` (K,)
+    the run of each group (None: one run), ``n_groups`` K.
+    """
+    runs = np.zeros(n_groups, dtype=np.int64) if anchor_run is None else np.asarray(anchor_run, dtype=np.int64)
+    anchors_of_run = np.bincount(runs)[runs]
+    return np.bincount(epoch)[epoch] < anchors_of_run[anchor]
+
+
+def tail_probabilities_by_epochs(c: np.ndarray, sigma: float, weights: np.ndarray | None, incomplete: np.ndarray,
+                                 tails: dict[str, float]) -> dict[str, float]:
+    """``{side}_probability_complete`` and ``{side}_probability_incomplete`` [-]: each tail's π
+    split by the epochs' completeness (``incomplete`` (n,) bool), π_s = π · h_s / h with h the
+    share of residuals beyond T = ``FAR_TAIL`` σ over all ranges and h_s over the subset s
+    (the tail's shape and scale are the whole fit's); NaN for an empty subset.
+
+    Why: on the DW1000 runs an outlier comes with a missing range — a range is 10–100 × likelier
+    beyond T in an epoch that lacks another anchor — and such an epoch has one redundant range
+    fewer, so where the outliers fall decides how far they move the position.
+    """
+    w = np.ones(c.size) if weights is None else weights
+    threshold = FAR_TAIL * sigma
+    out = {}
+    for side, x in (("positive", c), ("negative", -c)):
+        beyond = x > threshold
+        total = float(np.sum(w[beyond])) / max(float(np.sum(w)), 1e-300)
+        for label, subset in (("complete", ~incomplete), ("incomplete", incomplete)):
+            n = float(np.sum(w[subset]))
+            if n <= 0:
+                out[f"{side}_probability_{label}"] = float("nan")
+                continue
+            share = float(np.sum(w[subset & beyond])) / n
+            p = tails[f"{side}_probability"]
+            out[f"{side}_probability_{label}"] = float(min(p * share / total, 1.0)) if total > 0 else 0.0
+    return out

@@ -18,7 +18,8 @@ OFF_VALUES: dict[str, Any] = {
 }
 
 #: Motion terms left out of a dump while off (device files written before them stay byte-identical).
-MOTION_OFF_VALUES: dict[str, Any] = {"outlier_sign": "long", "outlier_burst_length": 1.0, "outlier_shape": 1.0}
+MOTION_OFF_VALUES: dict[str, Any] = {"outlier_sign": "long", "outlier_burst_length": 1.0, "outlier_shape": 1.0,
+                                     "outlier_probability_incomplete": None}
 
 #: Signs of the outlier excess (``MotionTerms.outlier_sign``), in the kernel's code order.
 OUTLIER_SIGNS: tuple[str, ...] = ("long", "short", "both")
@@ -48,7 +49,13 @@ class MotionTerms(BaseModel):
       (``outlier_sign``). With ``outlier_burst_length`` b > 1 epochs the outliers of each anchor
       come in bursts: a two-state Markov chain along the epochs, on → on with probability
       1 − 1/b (bursts of geometric length, mean b), off → on with q = p / (b (1 − p)), so the
-      stationary share of outliers stays p; the first epoch is on with probability p.
+      stationary share of outliers stays p; the first epoch is on with probability p. With
+      ``outlier_probability_incomplete`` p_i and the epochs that lack another anchor's range
+      known (along a measured run: ``validate``) the outliers are tied to them: independent with
+      p in complete epochs, and the chain above, with p_i and q_i = p_i / (b (1 − p_i)), through
+      each stretch of incomplete epochs, started at share p_i and ending with the stretch (on
+      the DW1000 runs a range is 30–100 × likelier an outlier in such an epoch, and 113 of 139
+      bursts lie within one stretch).
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
@@ -67,6 +74,12 @@ class MotionTerms(BaseModel):
     )
     outlier_probability: NonNegative = Field(
         default=0.0, le=1.0, description="Probability p [-] that a range is an outlier (gains a positive excess)."
+    )
+    outlier_probability_incomplete: float | None = Field(
+        default=None, ge=0.0, le=1.0,
+        description="Probability p_i [-] that a range is an outlier in an epoch that lacks another anchor's range "
+        "(where the caller says which epochs those are: validate, along a measured run); outlier_probability is then "
+        "the probability in complete epochs; none: outlier_probability in every epoch.",
     )
     outlier_distribution: Literal["exponential", "uniform"] = Field(
         default="exponential",
@@ -109,6 +122,12 @@ class MotionTerms(BaseModel):
         if b > 1.0 and self.outlier_probability > b / (b + 1.0):
             # off → on would need q = p / (b (1 − p)) > 1
             raise ValueError(f"outlier_probability ≤ b / (b + 1) = {b / (b + 1.0):.4g} with outlier_burst_length b = {b:g}")
+        p_i = self.outlier_probability_incomplete
+        if p_i is not None:
+            if p_i > 0.0 and self.outlier_scale <= 0.0:
+                raise ValueError("outlier_probability_incomplete > 0 needs outlier_scale > 0 m")
+            if b > 1.0 and p_i > b / (b + 1.0):
+                raise ValueError(f"outlier_probability_incomplete ≤ b / (b + 1) = {b / (b + 1.0):.4g} with outlier_burst_length b = {b:g}")
         return self
 
 

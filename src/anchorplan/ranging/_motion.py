@@ -17,8 +17,14 @@ each off by default):
    with shape k ≠ 1) or uniform on [0, s], long (+),
    short (−) or either; independent per range, or (burst length b > 1) per anchor a Markov
    on/off chain along the epochs: u_e < θ_e is on, θ_0 = p, θ_e = 1 − 1/b after an on epoch and
-   q = p / (b (1 − p)) after an off one. The sign of 'both' is u_e < θ_e / 2 (given on, u_e/θ_e is
-   uniform), so it needs no stream of its own.
+   q = p / (b (1 − p)) after an off one. Tied to missing ranges (p_i given and the caller marks
+   the epochs that lack another anchor's range): outliers of complete epochs are independent
+   with p, and the chain runs through each stretch of incomplete epochs only, started in its
+   stationary state (θ = p_i at the stretch's first epoch, then 1 − 1/b after on and
+   q_i = p_i / (b (1 − p_i)) after off), so every incomplete epoch has share p_i and a burst
+   ends with its stretch — on the DW1000 runs 113 of 139 bursts lie within one such stretch.
+   The sign of 'both' is u_e < θ_e / 2 (given on, u_e/θ_e is uniform), so it needs no stream
+   of its own.
 
 Draws are counter-based (``ranging._streams``): track key × salt, counter e·K + k, so the
 numbers do not depend on how tracks are chunked. With no motion terms, speed 0 and a track
@@ -83,7 +89,7 @@ def _walk_headings(keys, n_points, turn):
 @njit(parallel=True, cache=True)
 def _motion_kernel(distances, times, speeds, keys, accuracy, offset, scale, edges, sigmas, per_pair, code,
                    samples, sigma_motion, sigma_speed, still, p_out, out_uniform, out_scale, tau,
-                   out_sign=0, burst=1.0, out_shape=1.0):
+                   out_sign=0, burst=1.0, out_shape=1.0, incomplete=None, p_incomplete=-1.0):
     n_tracks, n_epochs, n_anchors = distances.shape
     out = np.empty_like(distances)
     n_bins = sigmas.size
@@ -98,7 +104,13 @@ def _motion_kernel(distances, times, speeds, keys, accuracy, offset, scale, edge
         on = np.zeros(n_anchors, dtype=np.bool_)
         stay = 1.0 - 1.0 / burst
         start = p_out / (burst * (1.0 - p_out)) if burst > 1.0 else p_out
+        tied = incomplete is not None and p_incomplete >= 0.0
+        p_inc = p_incomplete if tied else p_out
+        start_inc = p_inc / (burst * (1.0 - p_inc)) if burst > 1.0 else p_inc
+        any_outliers = p_out > 0.0 or p_inc > 0.0
+        was_lacking = False
         for e in range(n_epochs):
+            lacking = tied and incomplete[t, e]
             rho = 0.0
             if tau > 0.0 and e > 0:
                 rho = math.exp(-(times[t, e] - times[t, e - 1]) / tau)
@@ -128,11 +140,16 @@ def _motion_kernel(distances, times, speeds, keys, accuracy, offset, scale, edge
                 z = standard_normal(noise_key, counter)
                 noise[k] = z if (e == 0 or tau == 0.0) else rho * noise[k] + innovation * z
                 r = centre + a_term + sigma * noise[k]
-                if p_out > 0.0:
+                if any_outliers:
                     u_on = unit_uniform(outlier_key, counter)
-                    threshold = p_out
-                    if burst > 1.0 and e > 0:
-                        threshold = stay if on[k] else start
+                    if tied:
+                        threshold = p_out
+                        if lacking:
+                            threshold = (stay if on[k] else start_inc) if burst > 1.0 and was_lacking else p_inc
+                    else:
+                        threshold = p_out
+                        if burst > 1.0 and e > 0:
+                            threshold = stay if on[k] else start
                     on[k] = u_on < threshold
                     if on[k]:
                         u = unit_uniform(size_key, counter)
@@ -146,6 +163,7 @@ def _motion_kernel(distances, times, speeds, keys, accuracy, offset, scale, edge
                             excess = -excess
                         r += excess
                 out[t, e, k] = r
+            was_lacking = lacking
     return out
 
 
@@ -192,6 +210,7 @@ def motion_ranges(
     bias_mode: str = "per-pair",
     speeds: np.ndarray | None = None,
     delayed: np.ndarray | None = None,
+    incomplete: np.ndarray | None = None,
 ) -> np.ndarray:
     """Simulated ranges of moving tags, one per track, epoch and anchor.
 
@@ -214,6 +233,9 @@ def motion_ranges(
     delayed : (T, E, 3) array [m], optional
         True positions at t_e − latency when the caller has a finer trajectory than the
         epochs; default :func:`delayed_positions`.
+    incomplete : (T, E) or (E,) bool array, optional
+        Epochs that lack another anchor's range (a measured run's): their outlier probability
+        is ``motion.outlier_probability_incomplete`` where set; default none.
 
     Returns
     -------
@@ -238,6 +260,9 @@ def motion_ranges(
     distances = ideal_ranges(anchors, np.asarray(delayed, dtype=np.float64).reshape(-1, 3))
     distances = np.ascontiguousarray(distances.reshape(n_tracks, n_epochs, anchors.shape[0]))
     v = track_speeds(positions, t) if speeds is None else _as_tracks(speeds, n_tracks, n_epochs)
+    lacking = None
+    if incomplete is not None and terms.outlier_probability_incomplete is not None:
+        lacking = np.ascontiguousarray(np.broadcast_to(np.asarray(incomplete, dtype=np.bool_), (n_tracks, n_epochs)))
     return _motion_kernel(
         distances, t, v, keys,
         float(device.accuracy), float(device.bias_offset), float(device.bias_scale),
@@ -247,6 +272,7 @@ def motion_ranges(
         float(terms.outlier_probability), OUTLIER_DISTRIBUTIONS.index(terms.outlier_distribution) == 1,
         float(terms.outlier_scale), float(terms.correlation_time),
         OUTLIER_SIGNS.index(terms.outlier_sign), float(terms.outlier_burst_length), float(terms.outlier_shape),
+        lacking, -1.0 if terms.outlier_probability_incomplete is None else float(terms.outlier_probability_incomplete),
     )
 
 

@@ -81,8 +81,9 @@ def simulate_epoch_positions(
     time series (``ranging.motion_ranges``, track r keyed ``tag_keys(key, [r])``): latency,
     motion σ, outliers and AR(1) errors along ``time``; 'per-pair' then draws the accuracy term
     once per anchor for the whole run, 'per-measurement' per epoch (serially correlated with the
-    correlation time). Run 0 is what a single realisation draws, and a run's numbers do not
-    depend on R.
+    correlation time); epochs where ``available`` lacks an anchor draw outliers with
+    ``motion.outlier_probability_incomplete`` where the device sets it. Run 0 is what a single
+    realisation draws, and a run's numbers do not depend on R.
 
     Parameters
     ----------
@@ -106,7 +107,9 @@ def simulate_epoch_positions(
     points = np.asarray(truth, float)
     n_epochs = points.shape[0]
     if device.motion is not None and time is not None and n_epochs > 0:
-        ranges = _series_ranges(setup, device, points, np.asarray(time, float), trajectory, bias_mode, key, realisations)
+        incomplete = None if available is None else ~np.all(available, axis=1)
+        ranges = _series_ranges(setup, device, points, np.asarray(time, float), trajectory, bias_mode, key, realisations,
+                                incomplete)
     else:
         items = np.tile(points, (realisations, 1))  # run-major: item = r · E + e
         keys = tag_keys(key, np.arange(realisations * n_epochs))
@@ -118,8 +121,9 @@ def simulate_epoch_positions(
 
 
 def _series_ranges(setup: SolverSetup, device: DeviceModel, points: np.ndarray, time: np.ndarray, trajectory,
-                   bias_mode: str, key: np.uint64, realisations: int) -> np.ndarray:
-    """(R, E, K) ranges of R runs, each one track of the motion model along the same epochs."""
+                   bias_mode: str, key: np.uint64, realisations: int, incomplete: np.ndarray | None = None) -> np.ndarray:
+    """(R, E, K) ranges of R runs, each one track of the motion model along the same epochs;
+    ``incomplete`` (E,) the measured epochs that lack an anchor's range (their outlier probability)."""
     delayed = None
     if trajectory is not None:
         assert device.motion is not None
@@ -133,4 +137,4 @@ def _series_ranges(setup: SolverSetup, device: DeviceModel, points: np.ndarray, 
         delayed = np.broadcast_to(delayed, (realisations,) + delayed.shape)
     tracks = np.broadcast_to(points, (realisations,) + points.shape)
     return motion_ranges(setup.anchors, tracks, time, device, tag_keys(key, np.arange(realisations)), bias_mode,
-                         delayed=delayed)
+                         delayed=delayed, incomplete=incomplete)
