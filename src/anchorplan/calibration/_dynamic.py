@@ -17,7 +17,8 @@ the core's split :mod:`._dynamic_split`, bootstrap blocks :mod:`._dynamic_blocks
 * latency L̂ [s]: the maximum of the mixture log-likelihood over a latency grid, refined by
   golden-section search between the grid neighbours of the best grid point;
 * mixture at L̂ (EM): a Gaussian core with one mean μ_k per anchor (μ, their average, is the
-  bias in motion beyond the static line; their spread is the per-pair accuracy term) and one
+  bias in motion beyond the static line; their spread about their run's mean,
+  :func:`~._dynamic_split.anchor_spread`, is the per-pair accuracy term) and one
   σ, plus exponential tails of long and short ranges; each tail's weight and scale (and, with
   ``outlier_shape``, its Weibull shape) are then re-estimated beyond 10 σ
   (:func:`~._dynamic_tails.far_tails`), where only outliers lie;
@@ -105,7 +106,7 @@ class MotionFit:
     ``confidence``. Units: latency, correlation_time, update_interval [s]; mean, anchor_spread,
     sigma, sigma_in_motion, scales [m]; probabilities, shapes, rho [-]. ``mean`` is the core mean of
     the residuals (the bias in motion beyond the static line), ``anchor_spread`` the standard
-    deviation of the anchors' core means (compare A/√3), ``sigma`` the core scatter within an
+    deviation of the anchors' core means about their run's mean (compare A/√3), ``sigma`` the core scatter within an
     anchor, split into the part common to an epoch's anchors (``sigma_common``) and the
     independent part (``sigma_independent``, of which ``sigma_in_motion`` is what the static
     σ does not explain). ``by_epochs`` (with ``outlier_incomplete``): each tail's probability

@@ -87,7 +87,8 @@ class MotionTerms(BaseModel):
         "arrivals) or 'uniform' over [0, outlier_scale].",
     )
     outlier_scale: NonNegativeMetres = Field(
-        default=0.0, description="Outlier scale [m]: mean (exponential) or upper bound (uniform) of the excess."
+        default=0.0, description="Outlier scale s [m] of the excess: mean (exponential; Weibull scale with "
+        "outlier_shape ≠ 1) or upper bound (uniform)."
     )
     outlier_shape: float = Field(
         default=1.0, gt=0.0,
