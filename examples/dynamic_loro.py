@@ -5,7 +5,9 @@ converters this script reuses). For every run R of a condition (LOS / NLOS):
 
 1. the motion terms are fitted (``anchorplan.calibration._dynamic.fit_motion``, what
    ``anchorplan calibrate --dynamic`` runs) to the *other three* runs of the condition, on top
-   of the static calibration of that condition;
+   of the static calibration of that condition, with the Weibull shape of the outlier excess
+   (``--exponential-outliers``: k = 1) and, with ``--incomplete-outliers``, the outlier rate
+   split by the epochs that lack a range (``motion.outlier_probability_incomplete``);
 2. R is validated (``anchorplan validate``) with that device: the simulated side now has
    latency, motion σ, outliers and AR(1) errors along R's own epochs;
 3. predicted and measured mean error, 95th percentile and straight stretches compatible are
@@ -17,7 +19,8 @@ Targets (issue 13): predicted mean within ±15 % of measured in ≥ 6 of 8 runs,
 Usage::
 
     python examples/dynamic_loro.py ../shared/data/dw1000-outdoor --out loro-results \\
-        [--solvers levenberg-marquardt,levenberg-marquardt-huber] [--replicates 50]
+        [--solvers levenberg-marquardt,levenberg-marquardt-huber] [--replicates 50] [--runs 20]
+        [--incomplete-outliers] [--devices loro-results/devices]
 """
 
 from __future__ import annotations
