@@ -77,6 +77,32 @@ def test_combined_runs_keep_their_own_anchors_and_clock():
     # The second run's ranges, shifted in time, still see their own truth at their own anchors.
     np.testing.assert_allclose(both.select(second).distances(0.0)[0],
                                b.select((b.time - 0.5 >= b.truth_time[0]) & (b.time + 0.2 <= b.truth_time[-1])).distances(0.0)[0])
+    np.testing.assert_array_equal(both.select(second).anchor_run, [0, 0, 0, 0, 1, 1, 1, 1])
+
+
+def test_a_run_offset_shared_by_its_anchors_is_not_anchor_spread():
+    # Two runs drawn alike, the second with every range 0.2 m longer: the spread of the anchors'
+    # means is the within-run one, as for each run alone, not the 0.1 m the shift would add.
+    a, b = (synthetic_run(_device(), duration=30.0, seed=s) for s in (3, 4))
+    shifted = type(b)(b.time, b.anchor, b.range + 0.2, b.anchors, b.truth_time, b.truth)
+    alone = [fit_motion(r, _device(), n_replicates=0).anchor_spread.value for r in (a, b)]
+    both = fit_motion([a, shifted], _device(), n_replicates=0).anchor_spread.value
+    assert both == pytest.approx(np.sqrt(np.mean(np.square(alone))), rel=0.1)
+    assert both < 0.06
+
+
+def test_weibull_outliers_are_fitted_with_their_shape_and_reach_the_device_file():
+    truth = dict(TRUTH, outlier_probability=0.03, outlier_scale=2.0, outlier_shape=2.0)
+    device = _device(**truth)
+    fit = fit_motion(synthetic_run(device, duration=120.0, seed=5), device, n_replicates=30, tails="positive",
+                     outlier_shape=True)
+    assert fit.positive_shape.low <= 2.0 <= fit.positive_shape.high
+    assert fit.positive_shape.low > 1.0  # an exponential (k = 1) is ruled out
+    assert fit.positive_scale.low <= 2.0 <= fit.positive_scale.high
+    assert fit.outlier_probability.low <= 0.03 <= fit.outlier_probability.high
+    assert motion_terms(fit).outlier_shape == pytest.approx(fit.positive_shape.value)
+    exponential = fit_motion(synthetic_run(device, duration=120.0, seed=5), device, n_replicates=0, tails="positive")
+    assert exponential.positive_shape.value == 1.0 and motion_terms(exponential).outlier_shape == 1.0
 
 
 def test_device_file_terms():
@@ -158,3 +184,16 @@ def test_distance_bins_without_ranges_borrow_from_the_nearest_bin_with_enough():
     assert v0 == v1 and v3 == v2
     # The kernel's σ does not depend on distance: both bins near √(0.03² + 0.05²).
     assert v1 == pytest.approx(np.hypot(0.03, 0.05), rel=0.15) and v2 == pytest.approx(np.hypot(0.03, 0.05), rel=0.15)
+
+
+def test_outlier_probability_split_by_the_epochs_completeness_reaches_the_device_file():
+    run = synthetic_run(_device(), duration=60.0, seed=6)
+    epoch = np.round(run.time / 0.1).astype(int)
+    keep = ~((run.anchor == 0) & (epoch % 4 == 0))  # every 4th epoch lacks anchor 0
+    fit = fit_motion(run.select(keep), _device(), n_replicates=0, tails="positive", outlier_incomplete=True)
+    p_c, p_i = fit.by_epochs["positive_probability_complete"].value, fit.by_epochs["positive_probability_incomplete"].value
+    # the kernel's outliers do not depend on the epochs: both near the true 1 %
+    assert p_c == pytest.approx(0.01, abs=0.006) and p_i == pytest.approx(0.01, abs=0.01)
+    terms = motion_terms(fit)
+    assert terms.outlier_probability == pytest.approx(p_c) and terms.outlier_probability_incomplete == pytest.approx(p_i)
+    assert motion_terms(fit_motion(run.select(keep), _device(), n_replicates=0, tails="positive")).outlier_probability_incomplete is None

@@ -13,11 +13,18 @@ each off by default):
 3. Gaussian scatter σ_e = sqrt(σ(d_e)² + σ_m²·[v_e > v_still] + (σ_v v_e)²), times an AR(1)
    standard normal w_e = ρ_e w_(e−1) + sqrt(1 − ρ_e²) z_e, ρ_e = exp(−(t_e − t_(e−1))/τ),
    w_0 = z_0: every w_e is N(0, 1), lag-1 correlation ρ;
-4. outliers: with probability p an excess, exponential of mean s or uniform on [0, s], long (+),
+4. outliers: with probability p an excess, exponential of mean s (Weibull s (−ln(1 − u))^(1/k)
+   with shape k ≠ 1) or uniform on [0, s], long (+),
    short (−) or either; independent per range, or (burst length b > 1) per anchor a Markov
    on/off chain along the epochs: u_e < θ_e is on, θ_0 = p, θ_e = 1 − 1/b after an on epoch and
-   q = p / (b (1 − p)) after an off one. The sign of 'both' is u_e < θ_e / 2 (given on, u_e/θ_e is
-   uniform), so it needs no stream of its own.
+   q = p / (b (1 − p)) after an off one. Tied to missing ranges (p_i given and the caller marks
+   the epochs that lack another anchor's range): outliers of complete epochs are independent
+   with p, and the chain runs through each stretch of incomplete epochs only, started in its
+   stationary state (θ = p_i at the stretch's first epoch, then 1 − 1/b after on and
+   q_i = p_i / (b (1 − p_i)) after off), so every incomplete epoch has share p_i and a burst
+   ends with its stretch — on the DW1000 runs 113 of 139 bursts lie within one such stretch.
+   The sign of 'both' is u_e < θ_e / 2 (given on, u_e/θ_e is uniform), so it needs no stream
+   of its own.
 
 Draws are counter-based (``ranging._streams``): track key × salt, counter e·K + k, so the
 numbers do not depend on how tracks are chunked. With no motion terms, speed 0 and a track
@@ -82,7 +89,7 @@ def _walk_headings(keys, n_points, turn):
 @njit(parallel=True, cache=True)
 def _motion_kernel(distances, times, speeds, keys, accuracy, offset, scale, edges, sigmas, per_pair, code,
                    samples, sigma_motion, sigma_speed, still, p_out, out_uniform, out_scale, tau,
-                   out_sign=0, burst=1.0):
+                   out_sign=0, burst=1.0, out_shape=1.0, incomplete=None, p_incomplete=-1.0):
     n_tracks, n_epochs, n_anchors = distances.shape
     out = np.empty_like(distances)
     n_bins = sigmas.size
@@ -97,7 +104,13 @@ def _motion_kernel(distances, times, speeds, keys, accuracy, offset, scale, edge
         on = np.zeros(n_anchors, dtype=np.bool_)
         stay = 1.0 - 1.0 / burst
         start = p_out / (burst * (1.0 - p_out)) if burst > 1.0 else p_out
+        tied = incomplete is not None and p_incomplete >= 0.0
+        p_inc = p_incomplete if tied else p_out
+        start_inc = p_inc / (burst * (1.0 - p_inc)) if burst > 1.0 else p_inc
+        any_outliers = p_out > 0.0 or p_inc > 0.0
+        was_lacking = False
         for e in range(n_epochs):
+            lacking = tied and incomplete[t, e]
             rho = 0.0
             if tau > 0.0 and e > 0:
                 rho = math.exp(-(times[t, e] - times[t, e - 1]) / tau)
@@ -127,19 +140,30 @@ def _motion_kernel(distances, times, speeds, keys, accuracy, offset, scale, edge
                 z = standard_normal(noise_key, counter)
                 noise[k] = z if (e == 0 or tau == 0.0) else rho * noise[k] + innovation * z
                 r = centre + a_term + sigma * noise[k]
-                if p_out > 0.0:
+                if any_outliers:
                     u_on = unit_uniform(outlier_key, counter)
-                    threshold = p_out
-                    if burst > 1.0 and e > 0:
-                        threshold = stay if on[k] else start
+                    if tied:
+                        threshold = p_out
+                        if lacking:
+                            threshold = (stay if on[k] else start_inc) if burst > 1.0 and was_lacking else p_inc
+                    else:
+                        threshold = p_out
+                        if burst > 1.0 and e > 0:
+                            threshold = stay if on[k] else start
                     on[k] = u_on < threshold
                     if on[k]:
                         u = unit_uniform(size_key, counter)
-                        excess = out_scale * u if out_uniform else -out_scale * math.log(1.0 - u)
+                        if out_uniform:
+                            excess = out_scale * u
+                        elif out_shape == 1.0:
+                            excess = -out_scale * math.log(1.0 - u)
+                        else:
+                            excess = out_scale * (-math.log(1.0 - u)) ** (1.0 / out_shape)
                         if out_sign == 1 or (out_sign == 2 and u_on < 0.5 * threshold):
                             excess = -excess
                         r += excess
                 out[t, e, k] = r
+            was_lacking = lacking
     return out
 
 
@@ -186,6 +210,7 @@ def motion_ranges(
     bias_mode: str = "per-pair",
     speeds: np.ndarray | None = None,
     delayed: np.ndarray | None = None,
+    incomplete: np.ndarray | None = None,
 ) -> np.ndarray:
     """Simulated ranges of moving tags, one per track, epoch and anchor.
 
@@ -208,6 +233,9 @@ def motion_ranges(
     delayed : (T, E, 3) array [m], optional
         True positions at t_e − latency when the caller has a finer trajectory than the
         epochs; default :func:`delayed_positions`.
+    incomplete : (T, E) or (E,) bool array, optional
+        Epochs that lack another anchor's range (a measured run's): their outlier probability
+        is ``motion.outlier_probability_incomplete`` where set; default none.
 
     Returns
     -------
@@ -232,6 +260,9 @@ def motion_ranges(
     distances = ideal_ranges(anchors, np.asarray(delayed, dtype=np.float64).reshape(-1, 3))
     distances = np.ascontiguousarray(distances.reshape(n_tracks, n_epochs, anchors.shape[0]))
     v = track_speeds(positions, t) if speeds is None else _as_tracks(speeds, n_tracks, n_epochs)
+    lacking = None
+    if incomplete is not None and terms.outlier_probability_incomplete is not None:
+        lacking = np.ascontiguousarray(np.broadcast_to(np.asarray(incomplete, dtype=np.bool_), (n_tracks, n_epochs)))
     return _motion_kernel(
         distances, t, v, keys,
         float(device.accuracy), float(device.bias_offset), float(device.bias_scale),
@@ -240,7 +271,8 @@ def motion_ranges(
         float(terms.sigma_in_motion), float(terms.sigma_per_speed), float(terms.stationary_speed),
         float(terms.outlier_probability), OUTLIER_DISTRIBUTIONS.index(terms.outlier_distribution) == 1,
         float(terms.outlier_scale), float(terms.correlation_time),
-        OUTLIER_SIGNS.index(terms.outlier_sign), float(terms.outlier_burst_length),
+        OUTLIER_SIGNS.index(terms.outlier_sign), float(terms.outlier_burst_length), float(terms.outlier_shape),
+        lacking, -1.0 if terms.outlier_probability_incomplete is None else float(terms.outlier_probability_incomplete),
     )
 
 
