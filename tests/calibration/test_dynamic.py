@@ -158,6 +158,30 @@ def test_cli_writes_a_device_file_usable_everywhere(tmp_path):
     assert "latency" in result.output and "how much of a run is enough" in result.output
 
 
+def test_cli_outlier_options_give_the_library_fit(tmp_path):
+    # --weibull-outliers / --incomplete-outliers are fit_motion's outlier_shape / outlier_incomplete
+    from anchorplan.calibration._dynamic_runs import run_ranges_from_experiment
+    from anchorplan.validation import load_experiment
+
+    experiment = _write_experiment(tmp_path, _device(**{**TRUTH, "outlier_probability": 0.02}))
+    out = tmp_path / "fitted.yaml"
+    result = CliRunner().invoke(app, ["calibrate", "--dynamic", str(experiment), "--out", str(out), "--replicates", "5",
+                                      "--weibull-outliers", "--incomplete-outliers"])
+    assert result.exit_code == 0, result.output
+    loaded = load_experiment(str(experiment))
+    fit = fit_motion([run_ranges_from_experiment(loaded)], loaded.device, n_replicates=5, outlier_shape=True,
+                     outlier_incomplete=True)
+    assert "tail shape k" in result.output and "probability incomplete" in result.output
+    fitted = load_device_file(out).motion
+    assert fitted == motion_device(fit, loaded.device, "fitted").motion
+    assert fitted.outlier_shape != 1.0  # (no epoch of this synthetic run lacks a range: no split in the file)
+    plain = tmp_path / "plain.yaml"
+    assert CliRunner().invoke(app, ["calibrate", "--dynamic", str(experiment), "--out", str(plain), "--replicates", "5"]).exit_code == 0
+    plain_fit = fit_motion([run_ranges_from_experiment(loaded)], loaded.device, n_replicates=5)
+    assert load_device_file(plain).motion == motion_device(plain_fit, loaded.device, "plain").motion
+    assert load_device_file(plain).motion.outlier_shape == 1.0
+
+
 @pytest.mark.parametrize("option, value", [("--tails", "sideways"), ("--replicates", "-1"), ("--min-speed", "0"),
                                            ("--confidence", "1.5")])
 def test_cli_refuses_bad_options_and_writes_nothing(tmp_path, option, value):

@@ -40,7 +40,7 @@ def _fmt(value: float, scale: float, digits: int) -> str:
     return "–" if value != value else f"{value * scale:.{digits}f}"
 
 
-def _print_fit(fit, device_name: str, study) -> None:
+def _print_fit(fit, device_name: str, study, shapes: bool = False) -> None:
     level = f"{fit.confidence:.0%}"
     console.rule(f"[bold]{escape(device_name)}[/]: motion terms from {fit.n_ranges} ranges in motion, {fit.duration:.0f} s")
     table = Table("term", "value", f"{level} interval", box=None)
@@ -54,6 +54,12 @@ def _print_fit(fit, device_name: str, study) -> None:
         ("short-range tail π− [%]", fit.negative_probability, 100, 3), ("short-range tail s− [m]", fit.negative_scale, 1, 3),
         ("lag-1 ρ₁ [-]", fit.rho, 1, 3), ("correlation time τ [s]", fit.correlation_time, 1, 3),
     )
+    # the terms fitted only on request: the tails' Weibull shapes (k = 1 otherwise) and their
+    # probabilities split by the epochs' completeness
+    extra = [(f"{side} tail shape k [-]", shape, 1, 2) for side, shape in
+             (("long-range", fit.positive_shape), ("short-range", fit.negative_shape)) if shapes]
+    extra += [(f"{name.replace('_', ' ')} [%]", estimate, 100, 3) for name, estimate in fit.by_epochs.items()]
+    rows += tuple(extra)
     for label, estimate, scale, digits in rows:
         table.add_row(label, _fmt(estimate.value, scale, digits),
                       f"{_fmt(estimate.low, scale, digits)} … {_fmt(estimate.high, scale, digits)}")
@@ -85,6 +91,8 @@ def calibrate_dynamic(
     min_speed: float,
     block_length: float | None,
     figures: bool,
+    outlier_shape: bool = False,
+    outlier_incomplete: bool = False,
 ) -> None:
     """The ``--dynamic`` branch of ``anchorplan calibrate`` (see the module docstring)."""
     from anchorplan.calibration._dynamic import fit_motion
@@ -116,7 +124,8 @@ def calibrate_dynamic(
     bias_mode = bias_modes.pop() if len(bias_modes) == 1 else "per-pair"
     common = dict(tails=tails, min_speed=min_speed, bias_mode=bias_mode, seed=seed)
     with console.status(f"fitting motion terms to {sum(r.time.size for r in runs):,} ranges ({replicates} bootstrap replicates)"):
-        fit = fit_motion(runs, device, n_replicates=replicates, block_length=block_length, confidence=confidence, **common)
+        fit = fit_motion(runs, device, n_replicates=replicates, block_length=block_length, confidence=confidence,
+                         outlier_shape=outlier_shape, outlier_incomplete=outlier_incomplete, **common)
     with console.status("refitting windows of the runs (how much of a run is enough)"):
         study = run_length_study(runs, device, fit, n_replicates=min(replicates, 50), **common)
     device_name = name or out.stem
@@ -134,6 +143,6 @@ def calibrate_dynamic(
         import pandas as pd
 
         pd.DataFrame(study.as_records()).to_csv(staging / "run-length.csv", index=False, float_format="%.6g")
-        _print_fit(fit, device_name, study)
+        _print_fit(fit, device_name, study, shapes=outlier_shape)
         _move_into_place(staging, targets)
     console.print(f"[green]wrote[/] {escape(', '.join(str(p) for p in targets.values()))}")

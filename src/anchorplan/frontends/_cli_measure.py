@@ -171,6 +171,14 @@ def calibrate(
     tails: str = typer.Option("both", "--tails", help="--dynamic: outlier tails of the mixture: both, positive, negative or none."),
     min_speed: float = typer.Option(0.2, "--min-speed", help="--dynamic: ranges of a slower tag are left out [m/s]."),
     block_length: Optional[float] = typer.Option(None, "--block-length", help="--dynamic: bootstrap block [s] (default: 10 correlation times, ≥ 2 s)."),
+    weibull_outliers: bool = typer.Option(
+        False, "--weibull-outliers",
+        help="--dynamic: fit each outlier tail's Weibull shape k (the device's outlier_shape) instead of exponential tails (k = 1).",
+    ),
+    incomplete_outliers: bool = typer.Option(
+        False, "--incomplete-outliers",
+        help="--dynamic: fit the outlier rate separately in epochs lacking a range (the device's outlier_probability_incomplete).",
+    ),
 ) -> None:
     """Fit a device model (bias, accuracy A, σ per bin, with intervals) to measured ranges.
 
@@ -182,6 +190,7 @@ def calibrate(
         return calibrate_dynamic(
             ranges, out, name=name, seed=seed, confidence=confidence, drop_invalid=drop_invalid,
             replicates=replicates, tails=tails, min_speed=min_speed, block_length=block_length, figures=figures,
+            outlier_shape=weibull_outliers, outlier_incomplete=incomplete_outliers,
         )
     if len(ranges) != 1:
         raise InputError("ranges", len(ranges), "give exactly one ranges CSV (several files only with --dynamic)")
