@@ -15,7 +15,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from anchorplan.analysis import COVERAGE_FACTOR, cdf_map_matrix, value_text, verdict_grid  # noqa: E402
-from anchorplan.frontends._png import DPI, save_png  # noqa: E402,F401  (DPI: its historical home)
+from anchorplan.frontends._png import DPI, Backdrop, save_png  # noqa: E402,F401  (DPI: its historical home)
 
 #: Verdict colours as in the paper: red (y better), yellow (compatible), green (x better), grey (no verdict).
 VERDICT_COLOURS = ("#d62728", "#f2d22e", "#2ca02c", "#bbbbbb")
@@ -79,6 +79,10 @@ class ComparisonFigure:
                                  f"bands ± {COVERAGE_FACTOR:g}·s", fontsize=9)
         self.title = self.figure.suptitle("", fontsize=10)
         self._drawn: list[Any] = []
+        # per file only the verdict cells, the spines over them, panel (b) and the title change:
+        # the maps' ticks, labels, titles and legends are drawn once
+        spines = [spine for mesh in self.meshes for spine in mesh.axes.spines.values()]
+        self.backdrop = Backdrop(self.figure, [*self.meshes, *spines, self.mean_axis, self.title])
 
     def draw(self, maps: Sequence[pd.DataFrame], mean: pd.DataFrame, title: str) -> Figure:
         """Show one context's map data (:func:`comparison_map_data`, one per pair) and mean data."""
@@ -87,6 +91,11 @@ class ComparisonFigure:
         _draw_mean_lines(self.mean_axis, mean, self.by, self._drawn)
         self.title.set_text(title)
         return self.figure
+
+    def save(self, maps: Sequence[pd.DataFrame], mean: pd.DataFrame, title: str, path: Path) -> Path:
+        """:meth:`draw` and write the PNG, drawing over the backdrop the parts that change; returns ``path``."""
+        self.draw(maps, mean, title)
+        return self.backdrop.save(path)
 
 
 def _draw_mean_lines(ax: Any, data: pd.DataFrame, by: str, drawn: list[Any]) -> None:

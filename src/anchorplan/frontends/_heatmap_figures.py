@@ -19,7 +19,7 @@ import numpy as np
 
 from anchorplan.analysis import heatmap_grid, heatmaps
 from anchorplan.analysis._heatmaps import COUNT_COLUMNS, HeatMap
-from anchorplan.frontends._png import DPI, save_png  # noqa: F401  (DPI: its historical home)
+from anchorplan.frontends._png import DPI, Backdrop, save_png  # noqa: F401  (DPI: its historical home)
 from anchorplan.pipeline._result import DesignResult
 
 #: Colour of a location where no tag height was localized (a black zone).
@@ -113,24 +113,27 @@ def material_colours(names: Sequence[str]) -> dict[str, str]:
             for name in dict.fromkeys(names)}
 
 
-def draw_plan(ax: Any, plan: PlanDrawing) -> None:
+def draw_plan(ax: Any, plan: PlanDrawing) -> list[Any]:
     """Outline in black, walls coloured by material (width ∝ thickness), openings white, obstacles
-    hatched, keep-out zones dashed red."""
+    hatched, keep-out zones dashed red; returns the artists."""
     from matplotlib.patches import Polygon
 
+    drawn: list[Any] = []
     for ring in plan.outline:
-        ax.plot(ring[:, 0], ring[:, 1], color="black", linewidth=1.6, zorder=4)
+        drawn += ax.plot(ring[:, 0], ring[:, 1], color="black", linewidth=1.6, zorder=4)
     colours = material_colours([m for _, _, m in plan.walls] + [m for _, m in plan.obstacles])
     for points, thickness, material in plan.walls:
-        ax.plot(points[:, 0], points[:, 1], color=colours[material], linewidth=max(1.0, 8 * thickness),
-                solid_capstyle="butt", zorder=4)
+        drawn += ax.plot(points[:, 0], points[:, 1], color=colours[material], linewidth=max(1.0, 8 * thickness),
+                         solid_capstyle="butt", zorder=4)
     for segment in plan.openings:
-        ax.plot(segment[:, 0], segment[:, 1], color="white", linewidth=3.0, zorder=5)
+        drawn += ax.plot(segment[:, 0], segment[:, 1], color="white", linewidth=3.0, zorder=5)
     for footprint, material in plan.obstacles:
-        ax.add_patch(Polygon(footprint, closed=True, facecolor=colours[material], edgecolor="black", alpha=0.55,
-                             hatch="//", linewidth=0.6, zorder=4))
+        drawn.append(ax.add_patch(Polygon(footprint, closed=True, facecolor=colours[material], edgecolor="black",
+                                          alpha=0.55, hatch="//", linewidth=0.6, zorder=4)))
     for zone in plan.keep_out:
-        ax.add_patch(Polygon(zone, closed=True, fill=False, edgecolor="tab:red", linestyle="--", linewidth=0.9, zorder=4))
+        drawn.append(ax.add_patch(Polygon(zone, closed=True, fill=False, edgecolor="tab:red", linestyle="--",
+                                          linewidth=0.9, zorder=4)))
+    return drawn
 
 
 def _material_legend(ax: Any, plan: PlanDrawing) -> bool:
@@ -235,7 +238,10 @@ class HeatmapFigure:
         self.bar = self.figure.colorbar(self.mesh, cax=self.figure.add_axes((box.x1 + 0.15 / width, box.y0, 0.18 / width,
                                                                              box.height)))
         self.bar.ax.tick_params(labelsize=7)
-        draw_plan(self.ax, plan)
+        # the plan lies over the cells, so it is drawn with them for every file; the axes' ticks
+        # and labels, off the cells (clipped to the outline, inside the axes' 2 % margin), once
+        self.backdrop = Backdrop(self.figure, [self.failed, self.mesh, *draw_plan(self.ax, plan), self.ax.title,
+                                               self.bar.ax])
         self._anchors: list[Any] = []
 
     def draw(self, heatmap: HeatMap, anchors: np.ndarray, title: str, limits: tuple[float, float] | None = None) -> Any:
@@ -274,6 +280,13 @@ class HeatmapFigure:
             note += f"; top colour: ≥ {high:.3g}"
         self.ax.set_title(f"{title}\n{note}" + ("; black: no height localized" if failed.any() else ""), fontsize=8)
         return self.figure
+
+
+    def save(self, heatmap: HeatMap, anchors: np.ndarray, title: str, limits: tuple[float, float] | None,
+             path: str | Path) -> Path:
+        """:meth:`draw` and write the PNG, drawing over the backdrop only what changes; returns ``path``."""
+        self.draw(heatmap, anchors, title, limits)
+        return self.backdrop.save(path)
 
 
 def plot_heatmap(heatmap: HeatMap, plan: PlanDrawing, anchors: np.ndarray, title: str,
@@ -374,7 +387,7 @@ def write_heatmaps(result: DesignResult, folder: str | Path, figures: bool = Tru
             anchors = result.anchors_of(str(row["arrangement"]), int(row["n_anchors"]), str(row["device"]),
                                         int(row["repeats"]))
             title = configuration_title(result, heatmap, best.combination)
-            drawn[key] = save_png(figure.draw(heatmap, anchors, title, limits[heatmap.quantity]), path)
+            drawn[key] = figure.save(heatmap, anchors, title, limits[heatmap.quantity], path)
         written.append(path)
     title = (f"{result.scenario.name}: plan, recommended anchors ({best.arrangement}, N = {best.n_anchors}, "
              f"{best.device})")

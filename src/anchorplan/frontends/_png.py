@@ -5,7 +5,7 @@ from __future__ import annotations
 import struct
 import zlib
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -16,6 +16,15 @@ DPI = 150
 #: level 3 with its per-row filter choice (flat colours and antialiased edges compress best
 #: unfiltered) and takes half its time; level 6 would add ≈ 50 % for ≈ 15 % smaller files.
 COMPRESS_LEVEL = 3
+
+
+def _canvas(fig: Any) -> Any:
+    """``fig``'s Agg canvas at :data:`DPI` (made once; the renderer it keeps is reused)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    if fig.get_dpi() != DPI:
+        fig.set_dpi(DPI)
+    return fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
 
 
 def save_png(fig: Any, path: str | Path, tight: bool = False) -> Path:
@@ -30,13 +39,94 @@ def save_png(fig: Any, path: str | Path, tight: bool = False) -> Path:
     if tight:
         fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": COMPRESS_LEVEL}, bbox_inches="tight")
         return Path(path)
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-    if fig.get_dpi() != DPI:
-        fig.set_dpi(DPI)
-    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    canvas = _canvas(fig)
     canvas.draw()
     return write_png(np.asarray(canvas.buffer_rgba()), path, DPI)
+
+
+def _containers(artist: Any) -> bool:
+    """Whether ``artist`` holds other artists drawn by its own draw (a figure or an axes)."""
+    from matplotlib.axes import Axes
+    from matplotlib.figure import FigureBase
+
+    return isinstance(artist, (FigureBase, Axes))
+
+
+class Backdrop:
+    """A figure saved several times with only some of its artists changing in between.
+
+    The artists of the figure when the backdrop is made, less the ``changing`` ones, are the
+    backdrop: the first :meth:`save` draws them alone and keeps the pixels. Every :meth:`save`
+    copies those pixels into the canvas and draws over them the other artists only (the
+    ``changing`` ones and any added since), with the backdrop's hidden for that draw. Ticks,
+    labels and legends of axes that stay are so drawn once, not once per file.
+
+    The pixels are those of a full draw when no artist drawn per save comes, in a full draw's
+    order (z-order within each axes), before a backdrop artist that it overlaps: a mesh kept off
+    the spines, say, or the spines listed as ``changing`` too (tests compare the two draws). The
+    figure's size, and every backdrop artist, must stay as they were.
+
+    Parameters
+    ----------
+    figure : matplotlib.figure.Figure
+    changing : sequence of Artist
+        Artists whose look changes between saves; an axes stands for everything in it.
+    """
+
+    def __init__(self, figure: Any, changing: Sequence[Any]) -> None:
+        self.figure = figure
+        moving = {id(artist) for artist in changing}
+        self._still = {id(artist) for artist in _split(figure, lambda artist: id(artist) not in moving)[0]}
+        self._pixels: np.ndarray | None = None
+
+    def _draw(self, renderer: Any, hidden: list[Any]) -> None:
+        """Draw the figure with ``hidden`` made invisible for the draw."""
+        hidden = [artist for artist in hidden if artist.get_visible()]
+        for artist in hidden:
+            artist.set_visible(False)
+        try:
+            self.figure.draw(renderer)
+        finally:
+            for artist in hidden:
+                artist.set_visible(True)
+
+    def save(self, path: str | Path) -> Path:
+        """Draw the changing artists over the backdrop and write the PNG; returns ``path``."""
+        canvas = _canvas(self.figure)
+        renderer = canvas.get_renderer()
+        still, moving = _split(self.figure, lambda artist: id(artist) in self._still)
+        pixels = np.asarray(renderer.buffer_rgba())
+        if self._pixels is None:
+            renderer.clear()
+            self._draw(renderer, moving)
+            self._pixels = pixels.copy()
+        else:
+            pixels[...] = self._pixels
+        self._draw(renderer, still)
+        return write_png(pixels, path, DPI)
+
+
+def _split(parent: Any, is_still: Any) -> tuple[list[Any], list[Any]]:
+    """The artists under ``parent`` for which ``is_still`` holds and the others, as two lists: a
+    figure's or an axes' artists one by one unless ``is_still`` holds for the whole axes and
+    everything in it."""
+    from matplotlib.axes import Axes
+
+    still: list[Any] = []
+    moving: list[Any] = []
+    for child in parent.get_children():
+        if isinstance(child, Axes) and is_still(child):
+            inner_still, inner_moving = _split(child, is_still)
+            if inner_moving:
+                still += inner_still
+                moving += inner_moving
+            else:
+                still.append(child)
+        elif is_still(child):
+            still.append(child)
+        else:
+            moving.append(child)
+    return still, moving
 
 
 def _chunk(kind: bytes, data: bytes) -> bytes:

@@ -112,7 +112,7 @@ def write_comparisons(result: DesignResult, folder: str | Path, figures: bool = 
         write_csv(with_context(panel.mean, context), f"{stem}_mean-error")
         if comparison is not None:
             title = f"{result.scenario.name}: arrangements compared" + (f", {context_label(context)}" if context else "")
-            written.append(save(comparison.draw([data for _, _, data in panel.maps], panel.mean, title), out / f"{stem}.png"))
+            written.append(comparison.save([data for _, _, data in panel.maps], panel.mean, title, out / f"{stem}.png"))
 
     for by, groups in mean_error_panels(table):
         write_csv(pd.concat([with_context(data, context) for context, data in groups], ignore_index=True),
