@@ -15,7 +15,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from anchorplan.analysis import COVERAGE_FACTOR, cdf_map_matrix, value_text, verdict_grid  # noqa: E402
-from anchorplan.frontends._png import DPI, Backdrop, save_png  # noqa: E402,F401  (DPI: its historical home)
+from anchorplan.frontends._png import DPI, TITLE_Y, Backdrop, save_png  # noqa: E402,F401  (DPI: its historical home)
 
 #: Verdict colours as in the paper: red (y better), yellow (compatible), green (x better), grey (no verdict).
 VERDICT_COLOURS = ("#d62728", "#f2d22e", "#2ca02c", "#bbbbbb")
@@ -64,7 +64,7 @@ class ComparisonFigure:
             ax.set_xlabel(f"number of anchors, {x_name} [-]", fontsize=8)
             ax.set_ylabel(f"number of anchors, {y_name} [-]", fontsize=8)
             ax.set_aspect("equal")
-            ax.set_title(f"({chr(97 + i)}) {x_name} vs {y_name}", fontsize=9)
+            ax.set_title(f"({chr(97 + i)}) {x_name} vs {y_name}", fontsize=9, y=TITLE_Y)
             ax.legend(handles=[Patch(color=VERDICT_COLOURS[2], label=f"{x_name} better"),
                                Patch(color=VERDICT_COLOURS[1], label="compatible (E_n ≤ 1, 95 %)"),
                                Patch(color=VERDICT_COLOURS[0], label=f"{y_name} better")],
@@ -76,7 +76,7 @@ class ComparisonFigure:
         self.mean_axis.grid(alpha=0.3)
         self.mean_axis.tick_params(labelsize=8)
         self.mean_axis.set_title(f"({chr(97 + len(pairs))}) mean error; bars ± U = {COVERAGE_FACTOR:g}·s/√n, "
-                                 f"bands ± {COVERAGE_FACTOR:g}·s", fontsize=9)
+                                 f"bands ± {COVERAGE_FACTOR:g}·s", fontsize=9, y=TITLE_Y)
         self.title = self.figure.suptitle("", fontsize=10)
         self._drawn: list[Any] = []
         # per file only the verdict cells, the spines over them, panel (b) and the title change:
@@ -132,7 +132,7 @@ def plot_mean_error_panels(panels: Sequence[tuple[str, pd.DataFrame]], by: str, 
         ax.set_xlabel("number of anchors N [-]", fontsize=8)
         ax.grid(alpha=0.3)
         ax.tick_params(labelsize=8)
-        ax.set_title(name, fontsize=9)
+        ax.set_title(name, fontsize=9, y=TITLE_Y)
         _draw_mean_lines(ax, data, by, [])
     first.set_ylabel("mean localization error ‖ε‖ [m]", fontsize=8)
     fig.suptitle(f"{title}\nbars: ± U = {COVERAGE_FACTOR:g}·s/√n (mean over the tag points); "
@@ -174,7 +174,7 @@ def plot_cdf_maps(grid: Sequence[tuple[str, Sequence[tuple[str, pd.DataFrame]]]]
                 ax.set_xlabel("number of anchors N [-]", fontsize=8)
             if column == 0:
                 ax.set_ylabel(f"{row_title}\nε_th [m]", fontsize=8)
-            ax.set_title(f"{row_title}, {name}" if n_rows > 1 else name, fontsize=8)
+            ax.set_title(f"{row_title}, {name}" if n_rows > 1 else name, fontsize=8, y=TITLE_Y)
     if mesh is not None:
         bar = fig.colorbar(mesh, cax=fig.add_axes((right + 0.15 / inches[0], 0.2, 0.15 / inches[0], 0.6)))
         bar.set_label("F(ε_th) [%]", fontsize=8)

@@ -19,7 +19,7 @@ import numpy as np
 
 from anchorplan.analysis import heatmap_grid, heatmaps
 from anchorplan.analysis._heatmaps import COUNT_COLUMNS, HeatMap
-from anchorplan.frontends._png import DPI, Backdrop, save_png  # noqa: F401  (DPI: its historical home)
+from anchorplan.frontends._png import DPI, TITLE_Y, Backdrop, save_png  # noqa: F401  (DPI: its historical home)
 from anchorplan.pipeline._result import DesignResult
 
 #: Colour of a location where no tag height was localized (a black zone).
@@ -278,7 +278,7 @@ class HeatmapFigure:
         note = f"{heights} tag heights pooled per location" if heights > 1 else "one tag height"
         if finite.size and finite.max() > high and not counts:
             note += f"; top colour: ≥ {high:.3g}"
-        self.ax.set_title(f"{title}\n{note}" + ("; black: no height localized" if failed.any() else ""), fontsize=8)
+        self.ax.set_title(f"{title}\n{note}" + ("; black: no height localized" if failed.any() else ""), fontsize=8, y=TITLE_Y)
         return self.figure
 
 
@@ -314,7 +314,7 @@ def plot_site_plan(plan: PlanDrawing, candidates: tuple[np.ndarray, np.ndarray],
                    label="ceiling places", zorder=3)
     draw_plan(ax, plan)
     _draw_anchors(ax, anchors)
-    ax.set_title(title, fontsize=8)
+    ax.set_title(title, fontsize=8, y=TITLE_Y)
     points = ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(1.02, 0.0))
     if _material_legend(ax, plan):
         ax.add_artist(points)  # a second legend replaces the first unless it is kept as an artist

@@ -17,6 +17,11 @@ DPI = 150
 #: unfiltered) and takes half its time; level 6 would add ≈ 50 % for ≈ 15 % smaller files.
 COMPRESS_LEVEL = 3
 
+#: Height of every axes title [axes fraction], given: matplotlib otherwise searches on every draw
+#: for a place above any tick labels on top of the axes (a tight box of both axes' ticks each
+#: time), and there are none there in these figures, so its search ends at 1 too.
+TITLE_Y = 1.0
+
 
 def _canvas(fig: Any) -> Any:
     """``fig``'s Agg canvas at :data:`DPI` (made once; the renderer it keeps is reused)."""
@@ -44,14 +49,6 @@ def save_png(fig: Any, path: str | Path, tight: bool = False) -> Path:
     return write_png(np.asarray(canvas.buffer_rgba()), path, DPI)
 
 
-def _containers(artist: Any) -> bool:
-    """Whether ``artist`` holds other artists drawn by its own draw (a figure or an axes)."""
-    from matplotlib.axes import Axes
-    from matplotlib.figure import FigureBase
-
-    return isinstance(artist, (FigureBase, Axes))
-
-
 class Backdrop:
     """A figure saved several times with only some of its artists changing in between.
 
@@ -75,9 +72,34 @@ class Backdrop:
 
     def __init__(self, figure: Any, changing: Sequence[Any]) -> None:
         self.figure = figure
-        moving = {id(artist) for artist in changing}
-        self._still = {id(artist) for artist in _split(figure, lambda artist: id(artist) not in moving)[0]}
+        # by id, holding the artists (an id is unique only while its artist lives)
+        self._still: dict[int, Any] = {}  # artists drawn into the backdrop only (an axes: all in it)
+        self._mixed: dict[int, Any] = {}  # axes holding both kinds
+        self._sort(figure, {id(artist) for artist in changing})
         self._pixels: np.ndarray | None = None
+
+    def _sort(self, parent: Any, changing: set[int]) -> bool:
+        """File the artists under ``parent`` into still and mixed; returns whether any changes."""
+        from matplotlib.axes import Axes
+
+        changes = False
+        for child in parent.get_children():
+            if id(child) in changing:
+                changes = True
+            elif isinstance(child, Axes) and self._sort(child, changing):
+                self._mixed[id(child)] = child
+                changes = True
+            else:
+                self._still[id(child)] = child
+        return changes
+
+    def _split(self, parent: Any, still: list[Any], moving: list[Any]) -> None:
+        """The artists under ``parent`` now, into ``still`` and ``moving`` (changing or added since)."""
+        for child in parent.get_children():
+            if self._mixed.get(id(child)) is child:
+                self._split(child, still, moving)
+            else:
+                (still if self._still.get(id(child)) is child else moving).append(child)
 
     def _draw(self, renderer: Any, hidden: list[Any]) -> None:
         """Draw the figure with ``hidden`` made invisible for the draw."""
@@ -94,7 +116,9 @@ class Backdrop:
         """Draw the changing artists over the backdrop and write the PNG; returns ``path``."""
         canvas = _canvas(self.figure)
         renderer = canvas.get_renderer()
-        still, moving = _split(self.figure, lambda artist: id(artist) in self._still)
+        still: list[Any] = []
+        moving: list[Any] = []
+        self._split(self.figure, still, moving)
         pixels = np.asarray(renderer.buffer_rgba())
         if self._pixels is None:
             renderer.clear()
@@ -104,29 +128,6 @@ class Backdrop:
             pixels[...] = self._pixels
         self._draw(renderer, still)
         return write_png(pixels, path, DPI)
-
-
-def _split(parent: Any, is_still: Any) -> tuple[list[Any], list[Any]]:
-    """The artists under ``parent`` for which ``is_still`` holds and the others, as two lists: a
-    figure's or an axes' artists one by one unless ``is_still`` holds for the whole axes and
-    everything in it."""
-    from matplotlib.axes import Axes
-
-    still: list[Any] = []
-    moving: list[Any] = []
-    for child in parent.get_children():
-        if isinstance(child, Axes) and is_still(child):
-            inner_still, inner_moving = _split(child, is_still)
-            if inner_moving:
-                still += inner_still
-                moving += inner_moving
-            else:
-                still.append(child)
-        elif is_still(child):
-            still.append(child)
-        else:
-            moving.append(child)
-    return still, moving
 
 
 def _chunk(kind: bytes, data: bytes) -> bytes:

@@ -30,7 +30,7 @@ from anchorplan.analysis import (  # noqa: E402
     variant_label,
     varying_columns,
 )
-from anchorplan.frontends._png import DPI, save_png  # noqa: E402,F401  (DPI: its historical home)
+from anchorplan.frontends._png import DPI, TITLE_Y, save_png  # noqa: E402,F401  (DPI: its historical home)
 from anchorplan.pipeline._result import DesignResult, threshold_label  # noqa: E402
 
 
@@ -124,7 +124,7 @@ def plot_ecdf_curves(result: DesignResult) -> Figure:
             ax.axvline(threshold, color="grey", linewidth=0.8, linestyle=":")
         ax.axhline(result.scenario.target.coverage, color="red", linewidth=0.8, linestyle=":")
         ax.set_xlabel("localization error ‖ε‖ [m]")
-        ax.set_title(str(device))
+        ax.set_title(str(device), y=TITLE_Y)
         ax.grid(alpha=0.3)
         ax.set_xlim(left=0)
     axes[0][0].set_ylabel("F(ε) [-]")
@@ -164,7 +164,7 @@ def plot_coverage_vs_anchors(result: DesignResult, threshold: float | None = Non
     ax.set_xlabel("number of anchors N [-]")
     ax.set_ylabel(f"F({threshold:g} m) [%]")
     title = ax.set_title(f"{result.scenario.name}: share of tag points within {threshold:g} m "
-                         f"({100 * result.scenario.target.confidence:g} % limits)")
+                         f"({100 * result.scenario.target.confidence:g} % limits)", y=TITLE_Y)
     ax.set_ylim(-2, 102)
     ax.set_xticks(sorted(table["n_anchors"].unique()))
     ax.grid(alpha=0.3)
@@ -255,7 +255,7 @@ def plot_layouts(result: DesignResult, arrangement: str, layouts: dict[int, np.n
     top.set_aspect("equal")
     top.set_xlabel("x [m]")
     top.set_ylabel("y [m]")
-    top.set_title(f"top view, N = {counts[-1]}", fontsize=9)
+    top.set_title(f"top view, N = {counts[-1]}", fontsize=9, y=TITLE_Y)
     title = fig.suptitle(f"{result.scenario.name}: arrangement '{arrangement}'", y=1 - 0.1 / inches[1], va="top")
     _fit_width(fig, [title])
     return fig
@@ -303,7 +303,7 @@ def plot_screen_against_simulation(result: DesignResult) -> Figure:
         ax.axhline(100 * result.scenario.target.coverage, color="0.5", linestyle="--", linewidth=0.8)
         ax.set_xlabel("number of anchors N")
         ax.set_ylabel(f"F({threshold:g} m) [%]")
-        ax.set_title(f"{device}, {repeats} repeats", fontsize=9)
+        ax.set_title(f"{device}, {repeats} repeats", fontsize=9, y=TITLE_Y)
         ax.legend(fontsize=7)
     ax = axes[0][-1]
     ax.scatter(100 * table[f"predicted_F_{label}"], 100 * table[f"F_{label}"], s=10, alpha=0.6)
@@ -312,7 +312,7 @@ def plot_screen_against_simulation(result: DesignResult) -> Figure:
     rho = agreement.get("spearman_mean_error", float("nan"))
     ax.set_xlabel(f"screened F({threshold:g} m) [%]")
     ax.set_ylabel(f"simulated F({threshold:g} m) [%]")
-    ax.set_title(f"all finalists; Spearman ρ of mean error {rho:.2f}", fontsize=9)
+    ax.set_title(f"all finalists; Spearman ρ of mean error {rho:.2f}", fontsize=9, y=TITLE_Y)
     title = fig.suptitle(f"{result.scenario.name}: placement search, screen against Monte-Carlo", y=1 - 0.08 / 3.6,
                          va="top")
     _fit_width(fig, [title])
