@@ -74,24 +74,23 @@ class Backdrop:
         self.figure = figure
         # by id, holding the artists (an id is unique only while its artist lives)
         self._still: dict[int, Any] = {}  # artists drawn into the backdrop only (an axes: all in it)
-        self._mixed: dict[int, Any] = {}  # axes holding both kinds
+        self._mixed: dict[int, Any] = {}  # axes, not listed as changing, looked into
         self._sort(figure, {id(artist) for artist in changing})
         self._pixels: np.ndarray | None = None
 
-    def _sort(self, parent: Any, changing: set[int]) -> bool:
-        """File the artists under ``parent`` into still and mixed; returns whether any changes."""
+    def _sort(self, parent: Any, changing: set[int]) -> None:
+        """File the artists under ``parent`` into still and mixed: every axes not listed as
+        changing is looked into, so that an artist added to it later is drawn per save."""
         from matplotlib.axes import Axes
 
-        changes = False
         for child in parent.get_children():
             if id(child) in changing:
-                changes = True
-            elif isinstance(child, Axes) and self._sort(child, changing):
+                continue
+            if isinstance(child, Axes):
                 self._mixed[id(child)] = child
-                changes = True
+                self._sort(child, changing)
             else:
                 self._still[id(child)] = child
-        return changes
 
     def _split(self, parent: Any, still: list[Any], moving: list[Any]) -> None:
         """The artists under ``parent`` now, into ``still`` and ``moving`` (changing or added since)."""

@@ -30,7 +30,7 @@ from anchorplan.analysis import (  # noqa: E402
     variant_label,
     varying_columns,
 )
-from anchorplan.frontends._png import DPI, TITLE_Y, save_png  # noqa: E402,F401  (DPI: its historical home)
+from anchorplan.frontends._png import DPI, TITLE_Y, Backdrop, save_png  # noqa: E402,F401  (DPI: its historical home)
 from anchorplan.pipeline._result import DesignResult, threshold_label  # noqa: E402
 
 
@@ -64,10 +64,11 @@ def _renderer(fig: Figure) -> Any:
     return canvas.get_renderer()
 
 
-def _fit_width(fig: Figure, texts: Sequence[Any], margin: float = 0.05) -> None:
+def _fit_width(fig: Figure, texts: Sequence[Any], margin: float = 0.05) -> bool:
     """Widen ``fig`` so that each of ``texts`` (titles, centred on the figure or on an axes) lies
     ``margin`` inches inside it; everything moves right by half the added width, so what was
-    centred stays centred. Each text is laid out once (a long scenario name, say)."""
+    centred stays centred. Each text is laid out once (a long scenario name, say). Returns
+    whether the figure was widened."""
     renderer = _renderer(fig)
     width, height = fig.get_size_inches()
     over = 0.0
@@ -75,7 +76,7 @@ def _fit_width(fig: Figure, texts: Sequence[Any], margin: float = 0.05) -> None:
         box = text.get_window_extent(renderer)
         over = max(over, margin - box.x0 / DPI, box.x1 / DPI - (width - margin))
     if over <= 0:
-        return
+        return False
     shift = over  # the same on both sides
     placed = [(ax, ax.get_position(original=True)) for ax in fig.axes]
     fig.set_size_inches(width + 2 * shift, height)
@@ -84,6 +85,7 @@ def _fit_width(fig: Figure, texts: Sequence[Any], margin: float = 0.05) -> None:
     for legend in fig.legends:  # anchored in inches (see plot_ecdf_curves)
         anchor = legend.get_bbox_to_anchor().transformed(fig.dpi_scale_trans.inverted())
         legend.set_bbox_to_anchor((anchor.x0 + shift, anchor.y0), transform=fig.dpi_scale_trans)
+    return True
 
 
 def cdf_thresholds(result: DesignResult) -> list[float]:
@@ -210,55 +212,97 @@ def plot_layouts(result: DesignResult, arrangement: str, layouts: dict[int, np.n
     """
     if layouts is None:
         layouts = {n: a for (name, n), a in result.layouts.items() if name == arrangement}
-    counts = sorted(layouts)
-    low, high = result.scenario.environment.bounds
-    height = high[2] - low[2]
-    length_x, length_y = high[0] - low[0], high[1] - low[1]
-    perimeter = 2 * (length_x + length_y)
-    # inches: left of the strips their "N = n" labels, right of them "+k off walls", then the
-    # top view's y label and tick labels; below the x labels, above the titles
-    inches = (12.0, 1.0 + 0.55 * len(counts) * max(1.0, height / 3.0))
-    fig = Figure(figsize=inches, dpi=DPI)
-    walls, top = fig.add_axes((0, 0, 1, 1)), fig.add_axes((0, 0, 1, 1))
-    _place(fig, walls, 0.65, 0.55, 7.5, inches[1] - 1.05)
-    _place(fig, top, 9.6, 0.55, 2.25, inches[1] - 1.05)
-    gap = 0.35 * height
-    for row, n in enumerate(counts):
-        base = (len(counts) - 1 - row) * (height + gap)
-        walls.add_patch(Rectangle((0, base), perimeter, height, facecolor="0.95", edgecolor="0.6", linewidth=0.6))
-        anchors = layouts[n]
-        s = _perimeter_coordinate(anchors, low, high)
-        on_wall = np.isfinite(s)
-        walls.scatter(s[on_wall], base + anchors[on_wall, 2] - low[2], s=22, color="tab:red", zorder=3)
-        for k in np.flatnonzero(on_wall):
-            walls.annotate(f"A{k + 1}", (s[k], base + anchors[k, 2] - low[2]), fontsize=6,
-                           xytext=(2, 2), textcoords="offset points")
-        walls.text(-0.01 * perimeter, base + height / 2, f"N = {n}", ha="right", va="center", fontsize=8)
-        if (~on_wall).any():
-            walls.text(perimeter * 1.01, base + height / 2, f"+{int((~on_wall).sum())} off walls", fontsize=6, va="center")
-    for edge in np.cumsum([length_x, length_y, length_x]):
-        walls.axvline(edge, color="0.4", linewidth=0.8, linestyle="--")
-    top_of_strips = (len(counts) - 1) * (height + gap) + height
-    for centre, name in zip([length_x / 2, length_x + length_y / 2, 1.5 * length_x + length_y, 2 * length_x + 1.5 * length_y],
-                            ["wall y = min", "wall x = max", "wall y = max", "wall x = min"]):
-        walls.text(centre, top_of_strips + 0.15 * height, name, ha="center", fontsize=8)
-    walls.set_xlim(0, perimeter)
-    walls.set_ylim(-0.1 * height, top_of_strips + 0.5 * height)
-    walls.set_yticks([])
-    walls.set_xlabel("distance along the walls [m] (unrolled; height within each strip 0 … %g m)" % height)
-    largest = layouts[counts[-1]]
-    top.add_patch(Rectangle((low[0], low[1]), length_x, length_y, fill=False, edgecolor="0.4"))
-    top.scatter(result.tag_positions[:, 0], result.tag_positions[:, 1], s=3, color="tab:blue", alpha=0.3, label="tag points")
-    top.scatter(largest[:, 0], largest[:, 1], s=22, color="tab:red", label="anchors", zorder=3)
-    for k, p in enumerate(largest):
-        top.annotate(f"A{k + 1}", (p[0], p[1]), fontsize=6, xytext=(2, 2), textcoords="offset points")
-    top.set_aspect("equal")
-    top.set_xlabel("x [m]")
-    top.set_ylabel("y [m]")
-    top.set_title(f"top view, N = {counts[-1]}", fontsize=9, y=TITLE_Y)
-    title = fig.suptitle(f"{result.scenario.name}: arrangement '{arrangement}'", y=1 - 0.1 / inches[1], va="top")
-    _fit_width(fig, [title])
-    return fig
+    return LayoutFigure(result, sorted(layouts)).draw(arrangement, layouts)
+
+
+class LayoutFigure:
+    """The layout figure (:func:`plot_layouts`) of one room and one list of N, drawn for one
+    arrangement after another: the strips, their labels, the walls' names, the tag points and
+    the axes are made once, and drawn once (:class:`~anchorplan.frontends._png.Backdrop`);
+    each :meth:`draw` adds the anchors, their numbers and the titles.
+
+    Parameters
+    ----------
+    result : DesignResult
+    counts : sequence of int
+        The N of every strip, ascending.
+    """
+
+    def __init__(self, result: DesignResult, counts: Sequence[int]) -> None:
+        self.result, self.counts = result, list(counts)
+        self.low, self.high = result.scenario.environment.bounds
+        height = self.high[2] - self.low[2]
+        length_x, length_y = self.high[0] - self.low[0], self.high[1] - self.low[1]
+        self.perimeter = 2 * (length_x + length_y)
+        # inches: left of the strips their "N = n" labels, right of them "+k off walls", then the
+        # top view's y label and tick labels; below the x labels, above the titles
+        inches = (12.0, 1.0 + 0.55 * len(counts) * max(1.0, height / 3.0))
+        fig = Figure(figsize=inches, dpi=DPI)
+        walls, top = fig.add_axes((0, 0, 1, 1)), fig.add_axes((0, 0, 1, 1))
+        _place(fig, walls, 0.65, 0.55, 7.5, inches[1] - 1.05)
+        _place(fig, top, 9.6, 0.55, 2.25, inches[1] - 1.05)
+        gap = 0.35 * height
+        self.bases = [(len(counts) - 1 - row) * (height + gap) for row in range(len(counts))]
+        for n, base in zip(counts, self.bases):
+            walls.add_patch(Rectangle((0, base), self.perimeter, height, facecolor="0.95", edgecolor="0.6", linewidth=0.6))
+            walls.text(-0.01 * self.perimeter, base + height / 2, f"N = {n}", ha="right", va="center", fontsize=8)
+        for edge in np.cumsum([length_x, length_y, length_x]):
+            walls.axvline(edge, color="0.4", linewidth=0.8, linestyle="--")
+        top_of_strips = (len(counts) - 1) * (height + gap) + height
+        # the walls' names sit where the top strip's anchor numbers may reach: they are written
+        # after the anchors, as they always were, so that they stay on top of them
+        self.names = [(centre, top_of_strips + 0.15 * height, name) for centre, name in zip(
+            [length_x / 2, length_x + length_y / 2, 1.5 * length_x + length_y, 2 * length_x + 1.5 * length_y],
+            ["wall y = min", "wall x = max", "wall y = max", "wall x = min"])]
+        walls.set_xlim(0, self.perimeter)
+        walls.set_ylim(-0.1 * height, top_of_strips + 0.5 * height)
+        walls.set_yticks([])
+        walls.set_xlabel("distance along the walls [m] (unrolled; height within each strip 0 … %g m)" % height)
+        top.add_patch(Rectangle((self.low[0], self.low[1]), length_x, length_y, fill=False, edgecolor="0.4"))
+        top.scatter(result.tag_positions[:, 0], result.tag_positions[:, 1], s=3, color="tab:blue", alpha=0.3,
+                    label="tag points")
+        top.set_aspect("equal")
+        top.set_xlabel("x [m]")
+        top.set_ylabel("y [m]")
+        top.set_title(f"top view, N = {counts[-1]}", fontsize=9, y=TITLE_Y)
+        self.title = fig.suptitle("", y=1 - 0.1 / inches[1], va="top")
+        self.figure, self.walls, self.top = fig, walls, top
+        self.widened = False
+        # the top view's title is drawn after the anchor numbers, which may reach it
+        self.backdrop = Backdrop(fig, [self.title, top.title])
+        self._drawn: list[Any] = []
+
+    def draw(self, arrangement: str, layouts: dict[int, np.ndarray]) -> Figure:
+        """Show the anchors of ``layouts`` ({N: anchors (N, 3) [m]}, N as in ``counts``); returns the figure."""
+        for artist in self._drawn:
+            artist.remove()
+        walls, top, low = self.walls, self.top, self.low
+        height = self.high[2] - low[2]
+        drawn = []
+        for n, base in zip(self.counts, self.bases):
+            anchors = layouts[n]
+            s = _perimeter_coordinate(anchors, low, self.high)
+            on_wall = np.isfinite(s)
+            drawn.append(walls.scatter(s[on_wall], base + anchors[on_wall, 2] - low[2], s=22, color="tab:red", zorder=3))
+            drawn += [walls.annotate(f"A{k + 1}", (s[k], base + anchors[k, 2] - low[2]), fontsize=6, xytext=(2, 2),
+                                     textcoords="offset points") for k in np.flatnonzero(on_wall)]
+            if (~on_wall).any():
+                drawn.append(walls.text(self.perimeter * 1.01, base + height / 2, f"+{int((~on_wall).sum())} off walls",
+                                        fontsize=6, va="center"))
+        drawn += [walls.text(x, y, name, ha="center", fontsize=8) for x, y, name in self.names]
+        largest = layouts[self.counts[-1]]
+        drawn.append(top.scatter(largest[:, 0], largest[:, 1], s=22, color="tab:red", label="anchors", zorder=3))
+        drawn += [top.annotate(f"A{k + 1}", (p[0], p[1]), fontsize=6, xytext=(2, 2), textcoords="offset points")
+                  for k, p in enumerate(largest)]
+        self._drawn = drawn
+        self.title.set_text(f"{self.result.scenario.name}: arrangement '{arrangement}'")
+        self.widened = _fit_width(self.figure, [self.title]) or self.widened
+        return self.figure
+
+    def save(self, arrangement: str, layouts: dict[int, np.ndarray], path: str | Path) -> Path:
+        """:meth:`draw` and write the PNG, over the backdrop unless a long title widened the figure."""
+        self.draw(arrangement, layouts)
+        return save_png(self.figure, path) if self.widened else self.backdrop.save(path)
 
 
 def save_design_figures(result: DesignResult, folder: str | Path) -> list[Path]:
@@ -272,8 +316,11 @@ def save_design_figures(result: DesignResult, folder: str | Path) -> list[Path]:
     save(plot_ecdf_curves(result), "ecdf_curves.png")
     for threshold in result.scenario.target.error_thresholds:
         save(plot_coverage_vs_anchors(result, threshold), f"coverage_vs_anchors_{threshold_label(threshold)}m.png")
+    layout: LayoutFigure | None = None
     for title, layouts in arrangement_layouts(result):
-        save(plot_layouts(result, title, layouts), f"layout_{slug(title)}.png")
+        if layout is None or layout.counts != sorted(layouts) or layout.widened:
+            layout = LayoutFigure(result, sorted(layouts))
+        written.append(layout.save(title, layouts, folder / f"layout_{slug(title)}.png"))
     if result.placement_search is not None:
         save(plot_screen_against_simulation(result), "placement_screen.png")
     return written
