@@ -235,13 +235,15 @@ class HeatmapFigure:
         self.mesh = self.ax.pcolormesh(edges_x, edges_y, np.ma.masked_invalid(empty), zorder=2)
         _clip_to_plan(self.ax, plan, [self.failed, self.mesh])
         box, width = self.ax.get_position(), self.figure.get_figwidth()
-        self.bar = self.figure.colorbar(self.mesh, cax=self.figure.add_axes((box.x1 + 0.15 / width, box.y0, 0.18 / width,
-                                                                             box.height)))
-        self.bar.ax.tick_params(labelsize=7)
+        self._bar_box = (box.x1 + 0.15 / width, box.y0, 0.18 / width, box.height)
+        # a colour bar per colour scale, made when first shown (the maps of one quantity share
+        # theirs); updating one bar for every map redrew it three times per map
+        self._bars: dict[tuple[Any, ...], Any] = {}
+        self.bar: Any = None
         # the plan lies over the cells, so it is drawn with them for every file; the axes' ticks
-        # and labels, off the cells (clipped to the outline, inside the axes' 2 % margin), once
-        self.backdrop = Backdrop(self.figure, [self.failed, self.mesh, *draw_plan(self.ax, plan), self.ax.title,
-                                               self.bar.ax])
+        # and labels, off the cells (clipped to the outline, inside the axes' 2 % margin), once;
+        # the colour bars are added later, so they are drawn for every file too
+        self.backdrop = Backdrop(self.figure, [self.failed, self.mesh, *draw_plan(self.ax, plan), self.ax.title])
         self._anchors: list[Any] = []
 
     def draw(self, heatmap: HeatMap, anchors: np.ndarray, title: str, limits: tuple[float, float] | None = None) -> Any:
@@ -264,13 +266,11 @@ class HeatmapFigure:
             norm = BoundaryNorm(np.arange(-0.5, max(high, 1.0) + 1.0), 256)
         else:
             norm = Normalize(low, high if high > low else low + 1e-9)
+        cmap = "viridis_r" if heatmap.quantity.endswith("_error") else "viridis"
         self.mesh.set_array(np.ma.masked_invalid(values).ravel())
-        self.mesh.set_cmap("viridis_r" if heatmap.quantity.endswith("_error") else "viridis")
+        self.mesh.set_cmap(cmap)
         self.mesh.set_norm(norm)
-        self.bar.update_normal(self.mesh)
-        if counts:
-            self.bar.set_ticks(np.arange(0, max(high, 1.0) + 1.0, max(1, int(np.ceil((high + 1) / 12)))))
-        self.bar.set_label(heatmap.label, fontsize=8)
+        self._show_bar((cmap, counts, float(low), float(high), heatmap.label), norm)
         for artist in self._anchors:
             artist.remove()
         self._anchors = _draw_anchors(self.ax, anchors)
@@ -281,6 +281,22 @@ class HeatmapFigure:
         self.ax.set_title(f"{title}\n{note}" + ("; black: no height localized" if failed.any() else ""), fontsize=8, y=TITLE_Y)
         return self.figure
 
+
+    def _show_bar(self, key: tuple[Any, ...], norm: Any) -> None:
+        """Show the colour bar of ``key`` (colour map, counts or not, low, high, label), made the first time."""
+        from matplotlib.cm import ScalarMappable
+
+        cmap, counts, _, high, label = key
+        if key not in self._bars:
+            bar = self.figure.colorbar(ScalarMappable(norm, cmap), cax=self.figure.add_axes(self._bar_box))
+            bar.ax.tick_params(labelsize=7)
+            if counts:  # whole anchors: ticks on the integers
+                bar.set_ticks(np.arange(0, max(high, 1.0) + 1.0, max(1, int(np.ceil((high + 1) / 12)))))
+            bar.set_label(label, fontsize=8)
+            self._bars[key] = bar
+        self.bar = self._bars[key]
+        for bar in self._bars.values():
+            bar.ax.set_visible(bar is self.bar)
 
     def save(self, heatmap: HeatMap, anchors: np.ndarray, title: str, limits: tuple[float, float] | None,
              path: str | Path) -> Path:
