@@ -278,9 +278,9 @@ class HeatmapFigure:
         note = f"{heights} tag heights pooled per location" if heights > 1 else "one tag height"
         if finite.size and finite.max() > high and not counts:
             note += f"; top colour: ≥ {high:.3g}"
-        self.ax.set_title(f"{title}\n{note}" + ("; black: no height localized" if failed.any() else ""), fontsize=8, y=TITLE_Y)
+        self.ax.set_title(f"{title}\n{note}" + ("; black: no height localized" if failed.any() else ""), fontsize=8,
+                          y=TITLE_Y)
         return self.figure
-
 
     def _show_bar(self, key: tuple[Any, ...], norm: Any) -> None:
         """Show the colour bar of ``key`` (colour map, counts or not, low, high, label), made the first time."""

@@ -61,7 +61,7 @@ class Backdrop:
     The pixels are those of a full draw when no artist drawn per save comes, in a full draw's
     order (z-order within each axes), before a backdrop artist that it overlaps: a mesh kept off
     the spines, say, or the spines listed as ``changing`` too (tests compare the two draws). The
-    figure's size, and every backdrop artist, must stay as they were.
+    backdrop artists must stay as they were (a resized figure has its backdrop drawn again).
 
     Parameters
     ----------
@@ -119,7 +119,7 @@ class Backdrop:
         moving: list[Any] = []
         self._split(self.figure, still, moving)
         pixels = np.asarray(renderer.buffer_rgba())
-        if self._pixels is None:
+        if self._pixels is None or self._pixels.shape != pixels.shape:  # the first save, or a resized figure
             renderer.clear()
             self._draw(renderer, moving)
             self._pixels = pixels.copy()

@@ -30,7 +30,7 @@ from anchorplan.analysis import (  # noqa: E402
     variant_label,
     varying_columns,
 )
-from anchorplan.frontends._png import DPI, TITLE_Y, Backdrop, save_png  # noqa: E402,F401  (DPI: its historical home)
+from anchorplan.frontends._png import DPI, TITLE_Y, Backdrop, _canvas, save_png  # noqa: E402,F401  (DPI: its historical home)
 from anchorplan.pipeline._result import DesignResult, threshold_label  # noqa: E402
 
 
@@ -56,12 +56,7 @@ def _axes_row(fig: Figure, n: int, left: float, bottom: float, width: float, hei
 
 def _renderer(fig: Figure) -> Any:
     """The Agg renderer ``fig`` is drawn with at the PNG resolution (the one :func:`save_png` uses)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-    if fig.get_dpi() != DPI:
-        fig.set_dpi(DPI)
-    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
-    return canvas.get_renderer()
+    return _canvas(fig).get_renderer()
 
 
 def _fit_width(fig: Figure, texts: Sequence[Any], margin: float = 0.05) -> bool:
