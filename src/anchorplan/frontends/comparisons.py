@@ -53,6 +53,11 @@ from anchorplan.analysis import (  # noqa: F401  (re-exported: the tables' histo
     verdict_names,
     with_context,
 )
+from anchorplan.analysis import is_paper_case_study
+# imported with this module, not when the paper's case study is written: in a warm writer
+# (frontends._warm_writer) that is while the command simulates, not after (it imports the
+# pipeline's design module, ≈ 0.13 s of CPU)
+from anchorplan.frontends._paper_report import paper_comparison_markdown
 from anchorplan.pipeline._result import DesignResult, threshold_label
 
 
@@ -141,9 +146,6 @@ def write_comparisons(result: DesignResult, folder: str | Path, figures: bool = 
                 for arrangement in dict.fromkeys(panel.arrangement for panel in cdf)]
         written.append(save(plot_cdf_maps(grid, target.coverage, f"{result.scenario.name}: empirical CDF of the error"),
                              out / "cdf-maps.png"))
-
-    from anchorplan.analysis import is_paper_case_study
-    from anchorplan.frontends._paper_report import paper_comparison_markdown
 
     if is_paper_case_study(result.scenario):
         path = folder / "paper-comparison.md"
