@@ -15,7 +15,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from anchorplan.analysis import COVERAGE_FACTOR, cdf_map_matrix, value_text, verdict_grid  # noqa: E402
-from anchorplan.frontends._png import DPI, save_png  # noqa: E402,F401  (DPI: its historical home)
+from anchorplan.frontends._png import DPI, TITLE_Y, Backdrop, save_png  # noqa: E402,F401  (DPI: its historical home)
 
 #: Verdict colours as in the paper: red (y better), yellow (compatible), green (x better), grey (no verdict).
 VERDICT_COLOURS = ("#d62728", "#f2d22e", "#2ca02c", "#bbbbbb")
@@ -64,7 +64,7 @@ class ComparisonFigure:
             ax.set_xlabel(f"number of anchors, {x_name} [-]", fontsize=8)
             ax.set_ylabel(f"number of anchors, {y_name} [-]", fontsize=8)
             ax.set_aspect("equal")
-            ax.set_title(f"({chr(97 + i)}) {x_name} vs {y_name}", fontsize=9)
+            ax.set_title(f"({chr(97 + i)}) {x_name} vs {y_name}", fontsize=9, y=TITLE_Y)
             ax.legend(handles=[Patch(color=VERDICT_COLOURS[2], label=f"{x_name} better"),
                                Patch(color=VERDICT_COLOURS[1], label="compatible (E_n ≤ 1, 95 %)"),
                                Patch(color=VERDICT_COLOURS[0], label=f"{y_name} better")],
@@ -76,9 +76,13 @@ class ComparisonFigure:
         self.mean_axis.grid(alpha=0.3)
         self.mean_axis.tick_params(labelsize=8)
         self.mean_axis.set_title(f"({chr(97 + len(pairs))}) mean error; bars ± U = {COVERAGE_FACTOR:g}·s/√n, "
-                                 f"bands ± {COVERAGE_FACTOR:g}·s", fontsize=9)
+                                 f"bands ± {COVERAGE_FACTOR:g}·s", fontsize=9, y=TITLE_Y)
         self.title = self.figure.suptitle("", fontsize=10)
         self._drawn: list[Any] = []
+        # per file only the verdict cells, the spines over them, panel (b) and the title change:
+        # the maps' ticks, labels, titles and legends are drawn once
+        spines = [spine for mesh in self.meshes for spine in mesh.axes.spines.values()]
+        self.backdrop = Backdrop(self.figure, [*self.meshes, *spines, self.mean_axis, self.title])
 
     def draw(self, maps: Sequence[pd.DataFrame], mean: pd.DataFrame, title: str) -> Figure:
         """Show one context's map data (:func:`comparison_map_data`, one per pair) and mean data."""
@@ -87,6 +91,11 @@ class ComparisonFigure:
         _draw_mean_lines(self.mean_axis, mean, self.by, self._drawn)
         self.title.set_text(title)
         return self.figure
+
+    def save(self, maps: Sequence[pd.DataFrame], mean: pd.DataFrame, title: str, path: Path) -> Path:
+        """:meth:`draw` and write the PNG, drawing over the backdrop the parts that change; returns ``path``."""
+        self.draw(maps, mean, title)
+        return self.backdrop.save(path)
 
 
 def _draw_mean_lines(ax: Any, data: pd.DataFrame, by: str, drawn: list[Any]) -> None:
@@ -123,7 +132,7 @@ def plot_mean_error_panels(panels: Sequence[tuple[str, pd.DataFrame]], by: str, 
         ax.set_xlabel("number of anchors N [-]", fontsize=8)
         ax.grid(alpha=0.3)
         ax.tick_params(labelsize=8)
-        ax.set_title(name, fontsize=9)
+        ax.set_title(name, fontsize=9, y=TITLE_Y)
         _draw_mean_lines(ax, data, by, [])
     first.set_ylabel("mean localization error ‖ε‖ [m]", fontsize=8)
     fig.suptitle(f"{title}\nbars: ± U = {COVERAGE_FACTOR:g}·s/√n (mean over the tag points); "
@@ -165,7 +174,7 @@ def plot_cdf_maps(grid: Sequence[tuple[str, Sequence[tuple[str, pd.DataFrame]]]]
                 ax.set_xlabel("number of anchors N [-]", fontsize=8)
             if column == 0:
                 ax.set_ylabel(f"{row_title}\nε_th [m]", fontsize=8)
-            ax.set_title(f"{row_title}, {name}" if n_rows > 1 else name, fontsize=8)
+            ax.set_title(f"{row_title}, {name}" if n_rows > 1 else name, fontsize=8, y=TITLE_Y)
     if mesh is not None:
         bar = fig.colorbar(mesh, cax=fig.add_axes((right + 0.15 / inches[0], 0.2, 0.15 / inches[0], 0.6)))
         bar.set_label("F(ε_th) [%]", fontsize=8)

@@ -19,7 +19,7 @@ import numpy as np
 
 from anchorplan.analysis import heatmap_grid, heatmaps
 from anchorplan.analysis._heatmaps import COUNT_COLUMNS, HeatMap
-from anchorplan.frontends._png import DPI, save_png  # noqa: F401  (DPI: its historical home)
+from anchorplan.frontends._png import DPI, TITLE_Y, Backdrop, save_png  # noqa: F401  (DPI: its historical home)
 from anchorplan.pipeline._result import DesignResult
 
 #: Colour of a location where no tag height was localized (a black zone).
@@ -113,24 +113,27 @@ def material_colours(names: Sequence[str]) -> dict[str, str]:
             for name in dict.fromkeys(names)}
 
 
-def draw_plan(ax: Any, plan: PlanDrawing) -> None:
+def draw_plan(ax: Any, plan: PlanDrawing) -> list[Any]:
     """Outline in black, walls coloured by material (width ∝ thickness), openings white, obstacles
-    hatched, keep-out zones dashed red."""
+    hatched, keep-out zones dashed red; returns the artists."""
     from matplotlib.patches import Polygon
 
+    drawn: list[Any] = []
     for ring in plan.outline:
-        ax.plot(ring[:, 0], ring[:, 1], color="black", linewidth=1.6, zorder=4)
+        drawn += ax.plot(ring[:, 0], ring[:, 1], color="black", linewidth=1.6, zorder=4)
     colours = material_colours([m for _, _, m in plan.walls] + [m for _, m in plan.obstacles])
     for points, thickness, material in plan.walls:
-        ax.plot(points[:, 0], points[:, 1], color=colours[material], linewidth=max(1.0, 8 * thickness),
-                solid_capstyle="butt", zorder=4)
+        drawn += ax.plot(points[:, 0], points[:, 1], color=colours[material], linewidth=max(1.0, 8 * thickness),
+                         solid_capstyle="butt", zorder=4)
     for segment in plan.openings:
-        ax.plot(segment[:, 0], segment[:, 1], color="white", linewidth=3.0, zorder=5)
+        drawn += ax.plot(segment[:, 0], segment[:, 1], color="white", linewidth=3.0, zorder=5)
     for footprint, material in plan.obstacles:
-        ax.add_patch(Polygon(footprint, closed=True, facecolor=colours[material], edgecolor="black", alpha=0.55,
-                             hatch="//", linewidth=0.6, zorder=4))
+        drawn.append(ax.add_patch(Polygon(footprint, closed=True, facecolor=colours[material], edgecolor="black",
+                                          alpha=0.55, hatch="//", linewidth=0.6, zorder=4)))
     for zone in plan.keep_out:
-        ax.add_patch(Polygon(zone, closed=True, fill=False, edgecolor="tab:red", linestyle="--", linewidth=0.9, zorder=4))
+        drawn.append(ax.add_patch(Polygon(zone, closed=True, fill=False, edgecolor="tab:red", linestyle="--",
+                                          linewidth=0.9, zorder=4)))
+    return drawn
 
 
 def _material_legend(ax: Any, plan: PlanDrawing) -> bool:
@@ -232,10 +235,15 @@ class HeatmapFigure:
         self.mesh = self.ax.pcolormesh(edges_x, edges_y, np.ma.masked_invalid(empty), zorder=2)
         _clip_to_plan(self.ax, plan, [self.failed, self.mesh])
         box, width = self.ax.get_position(), self.figure.get_figwidth()
-        self.bar = self.figure.colorbar(self.mesh, cax=self.figure.add_axes((box.x1 + 0.15 / width, box.y0, 0.18 / width,
-                                                                             box.height)))
-        self.bar.ax.tick_params(labelsize=7)
-        draw_plan(self.ax, plan)
+        self._bar_box = (box.x1 + 0.15 / width, box.y0, 0.18 / width, box.height)
+        # a colour bar per colour scale, made when first shown (the maps of one quantity share
+        # theirs); updating one bar for every map redrew it three times per map
+        self._bars: dict[tuple[Any, ...], Any] = {}
+        self.bar: Any = None
+        # the plan lies over the cells, so it is drawn with them for every file; the axes' ticks
+        # and labels, off the cells (clipped to the outline, inside the axes' 2 % margin), once;
+        # the colour bars are added later, so they are drawn for every file too
+        self.backdrop = Backdrop(self.figure, [self.failed, self.mesh, *draw_plan(self.ax, plan), self.ax.title])
         self._anchors: list[Any] = []
 
     def draw(self, heatmap: HeatMap, anchors: np.ndarray, title: str, limits: tuple[float, float] | None = None) -> Any:
@@ -258,13 +266,11 @@ class HeatmapFigure:
             norm = BoundaryNorm(np.arange(-0.5, max(high, 1.0) + 1.0), 256)
         else:
             norm = Normalize(low, high if high > low else low + 1e-9)
+        cmap = "viridis_r" if heatmap.quantity.endswith("_error") else "viridis"
         self.mesh.set_array(np.ma.masked_invalid(values).ravel())
-        self.mesh.set_cmap("viridis_r" if heatmap.quantity.endswith("_error") else "viridis")
+        self.mesh.set_cmap(cmap)
         self.mesh.set_norm(norm)
-        self.bar.update_normal(self.mesh)
-        if counts:
-            self.bar.set_ticks(np.arange(0, max(high, 1.0) + 1.0, max(1, int(np.ceil((high + 1) / 12)))))
-        self.bar.set_label(heatmap.label, fontsize=8)
+        self._show_bar((cmap, counts, float(low), float(high), heatmap.label), norm)
         for artist in self._anchors:
             artist.remove()
         self._anchors = _draw_anchors(self.ax, anchors)
@@ -272,8 +278,31 @@ class HeatmapFigure:
         note = f"{heights} tag heights pooled per location" if heights > 1 else "one tag height"
         if finite.size and finite.max() > high and not counts:
             note += f"; top colour: ≥ {high:.3g}"
-        self.ax.set_title(f"{title}\n{note}" + ("; black: no height localized" if failed.any() else ""), fontsize=8)
+        self.ax.set_title(f"{title}\n{note}" + ("; black: no height localized" if failed.any() else ""), fontsize=8,
+                          y=TITLE_Y)
         return self.figure
+
+    def _show_bar(self, key: tuple[Any, ...], norm: Any) -> None:
+        """Show the colour bar of ``key`` (colour map, counts or not, low, high, label), made the first time."""
+        from matplotlib.cm import ScalarMappable
+
+        cmap, counts, _, high, label = key
+        if key not in self._bars:
+            bar = self.figure.colorbar(ScalarMappable(norm, cmap), cax=self.figure.add_axes(self._bar_box))
+            bar.ax.tick_params(labelsize=7)
+            if counts:  # whole anchors: ticks on the integers
+                bar.set_ticks(np.arange(0, max(high, 1.0) + 1.0, max(1, int(np.ceil((high + 1) / 12)))))
+            bar.set_label(label, fontsize=8)
+            self._bars[key] = bar
+        self.bar = self._bars[key]
+        for bar in self._bars.values():
+            bar.ax.set_visible(bar is self.bar)
+
+    def save(self, heatmap: HeatMap, anchors: np.ndarray, title: str, limits: tuple[float, float] | None,
+             path: str | Path) -> Path:
+        """:meth:`draw` and write the PNG, drawing over the backdrop only what changes; returns ``path``."""
+        self.draw(heatmap, anchors, title, limits)
+        return self.backdrop.save(path)
 
 
 def plot_heatmap(heatmap: HeatMap, plan: PlanDrawing, anchors: np.ndarray, title: str,
@@ -301,7 +330,7 @@ def plot_site_plan(plan: PlanDrawing, candidates: tuple[np.ndarray, np.ndarray],
                    label="ceiling places", zorder=3)
     draw_plan(ax, plan)
     _draw_anchors(ax, anchors)
-    ax.set_title(title, fontsize=8)
+    ax.set_title(title, fontsize=8, y=TITLE_Y)
     points = ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(1.02, 0.0))
     if _material_legend(ax, plan):
         ax.add_artist(points)  # a second legend replaces the first unless it is kept as an artist
@@ -374,7 +403,7 @@ def write_heatmaps(result: DesignResult, folder: str | Path, figures: bool = Tru
             anchors = result.anchors_of(str(row["arrangement"]), int(row["n_anchors"]), str(row["device"]),
                                         int(row["repeats"]))
             title = configuration_title(result, heatmap, best.combination)
-            drawn[key] = save_png(figure.draw(heatmap, anchors, title, limits[heatmap.quantity]), path)
+            drawn[key] = figure.save(heatmap, anchors, title, limits[heatmap.quantity], path)
         written.append(path)
     title = (f"{result.scenario.name}: plan, recommended anchors ({best.arrangement}, N = {best.n_anchors}, "
              f"{best.device})")

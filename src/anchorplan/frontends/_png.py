@@ -5,7 +5,7 @@ from __future__ import annotations
 import struct
 import zlib
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -16,6 +16,20 @@ DPI = 150
 #: level 3 with its per-row filter choice (flat colours and antialiased edges compress best
 #: unfiltered) and takes half its time; level 6 would add ≈ 50 % for ≈ 15 % smaller files.
 COMPRESS_LEVEL = 3
+
+#: Height of every axes title [axes fraction], given: matplotlib otherwise searches on every draw
+#: for a place above any tick labels on top of the axes (a tight box of both axes' ticks each
+#: time), and there are none there in these figures, so its search ends at 1 too.
+TITLE_Y = 1.0
+
+
+def _canvas(fig: Any) -> Any:
+    """``fig``'s Agg canvas at :data:`DPI` (made once; the renderer it keeps is reused)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    if fig.get_dpi() != DPI:
+        fig.set_dpi(DPI)
+    return fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
 
 
 def save_png(fig: Any, path: str | Path, tight: bool = False) -> Path:
@@ -30,13 +44,89 @@ def save_png(fig: Any, path: str | Path, tight: bool = False) -> Path:
     if tight:
         fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": COMPRESS_LEVEL}, bbox_inches="tight")
         return Path(path)
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-    if fig.get_dpi() != DPI:
-        fig.set_dpi(DPI)
-    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    canvas = _canvas(fig)
     canvas.draw()
     return write_png(np.asarray(canvas.buffer_rgba()), path, DPI)
+
+
+class Backdrop:
+    """A figure saved several times with only some of its artists changing in between.
+
+    The artists of the figure when the backdrop is made, less the ``changing`` ones, are the
+    backdrop: the first :meth:`save` draws them alone and keeps the pixels. Every :meth:`save`
+    copies those pixels into the canvas and draws over them the other artists only (the
+    ``changing`` ones and any added since), with the backdrop's hidden for that draw. Ticks,
+    labels and legends of axes that stay are so drawn once, not once per file.
+
+    The pixels are those of a full draw when no artist drawn per save comes, in a full draw's
+    order (z-order within each axes), before a backdrop artist that it overlaps: a mesh kept off
+    the spines, say, or the spines listed as ``changing`` too (tests compare the two draws). The
+    backdrop artists must stay as they were (a resized figure has its backdrop drawn again).
+
+    Parameters
+    ----------
+    figure : matplotlib.figure.Figure
+    changing : sequence of Artist
+        Artists whose look changes between saves; an axes stands for everything in it.
+    """
+
+    def __init__(self, figure: Any, changing: Sequence[Any]) -> None:
+        self.figure = figure
+        # by id, holding the artists (an id is unique only while its artist lives)
+        self._still: dict[int, Any] = {}  # artists drawn into the backdrop only (an axes: all in it)
+        self._mixed: dict[int, Any] = {}  # axes, not listed as changing, looked into
+        self._sort(figure, {id(artist) for artist in changing})
+        self._pixels: np.ndarray | None = None
+
+    def _sort(self, parent: Any, changing: set[int]) -> None:
+        """File the artists under ``parent`` into still and mixed: every axes not listed as
+        changing is looked into, so that an artist added to it later is drawn per save."""
+        from matplotlib.axes import Axes
+
+        for child in parent.get_children():
+            if id(child) in changing:
+                continue
+            if isinstance(child, Axes):
+                self._mixed[id(child)] = child
+                self._sort(child, changing)
+            else:
+                self._still[id(child)] = child
+
+    def _split(self, parent: Any, still: list[Any], moving: list[Any]) -> None:
+        """The artists under ``parent`` now, into ``still`` and ``moving`` (changing or added since)."""
+        for child in parent.get_children():
+            if self._mixed.get(id(child)) is child:
+                self._split(child, still, moving)
+            else:
+                (still if self._still.get(id(child)) is child else moving).append(child)
+
+    def _draw(self, renderer: Any, hidden: list[Any]) -> None:
+        """Draw the figure with ``hidden`` made invisible for the draw."""
+        hidden = [artist for artist in hidden if artist.get_visible()]
+        for artist in hidden:
+            artist.set_visible(False)
+        try:
+            self.figure.draw(renderer)
+        finally:
+            for artist in hidden:
+                artist.set_visible(True)
+
+    def save(self, path: str | Path) -> Path:
+        """Draw the changing artists over the backdrop and write the PNG; returns ``path``."""
+        canvas = _canvas(self.figure)
+        renderer = canvas.get_renderer()
+        still: list[Any] = []
+        moving: list[Any] = []
+        self._split(self.figure, still, moving)
+        pixels = np.asarray(renderer.buffer_rgba())
+        if self._pixels is None or self._pixels.shape != pixels.shape:  # the first save, or a resized figure
+            renderer.clear()
+            self._draw(renderer, moving)
+            self._pixels = pixels.copy()
+        else:
+            pixels[...] = self._pixels
+        self._draw(renderer, still)
+        return write_png(pixels, path, DPI)
 
 
 def _chunk(kind: bytes, data: bytes) -> bytes:
