@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Sequence
 
 import numpy as np  # noqa: E402
@@ -77,8 +78,14 @@ class _PaperRun:
     repeats: int
 
     def rows(self, arrangement: str, device: str) -> pd.DataFrame:
-        subset = self.subset
-        return _by_anchors(subset[(subset["arrangement"] == arrangement) & (subset["device"] == device)])
+        """The rows of one arrangement and device, by N (empty where the run has none)."""
+        found = self._groups.get((arrangement, device))
+        return found if found is not None else _by_anchors(self.subset.iloc[:0])
+
+    @cached_property
+    def _groups(self) -> dict[tuple[str, str], pd.DataFrame]:
+        # one pass over the rows: the sections ask for the same few groups ≈ 30 times
+        return {key: _by_anchors(group) for key, group in self.subset.groupby(["arrangement", "device"], sort=False)}
 
     def per_device(self, arrangement: str) -> dict[str, pd.DataFrame]:
         return {paper: self.rows(arrangement, device) for paper, device in self.devices}
