@@ -35,6 +35,9 @@ from anchorplan.positioning._lsq_common import (
     SOFT_L1,
 )
 
+CACHE_E, CACHE_UX, CACHE_UY, CACHE_UZ = range(4)
+"""Fields per anchor of ``_lm_evaluate_phase``'s cache: residual e [m] and unit vector δ/d [-]."""
+
 
 @njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
 def _robust_terms(e, loss, f_scale):
@@ -80,13 +83,16 @@ def _fold_cauchy_products(state, c2):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
-def _lm_evaluate_phase(state, lane_ranges, ax, ay, az):
+def _lm_evaluate_phase(state, lane_ranges, ax, ay, az, keep, cache):
     """Per lane: cost, gradient and exact Hessian at the trial point (``_evaluate``, anchors in order).
 
     Anchors outside, lanes inside: each anchor's terms are added to all lanes' sums with vector
     instructions (the per-anchor sqrt and division dominate the solve). ``lane_ranges[k·BLOCK + j]``
     holds lane j's range to anchor k; a NaN there masks anchor k for lane j: its residual e and
     weight w are selected to 0, so every sum gets + 0.0 (exact) and equals the sum without it.
+    With ``keep`` (a constant at the call site: the lane kernel passes False and no store is
+    compiled) each residual and unit vector ``δ_k / d_k`` (0 for a masked anchor) is also stored,
+    at ``cache[(4k + CACHE_E … CACHE_UZ)·BLOCK + j]``, for ``_reject``'s scores at the same point.
     """
     for j in range(BLOCK):
         state[_LNC + j] = 0.0
@@ -131,6 +137,12 @@ def _lm_evaluate_phase(state, lane_ranges, ax, ay, az):
             state[_LM11 + j] += w * dy * dy
             state[_LM12 + j] += w * dy * dz
             state[_LM22 + j] += w * dz * dz
+            if keep:
+                cached = 4 * row
+                cache[cached + CACHE_E * BLOCK + j] = e
+                cache[cached + CACHE_UX * BLOCK + j] = dx * inv_d if usable else 0.0
+                cache[cached + CACHE_UY * BLOCK + j] = dy * inv_d if usable else 0.0
+                cache[cached + CACHE_UZ * BLOCK + j] = dz * inv_d if usable else 0.0
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")

@@ -411,7 +411,7 @@ def _lm_kernel(
             # specialised to that loss (a loss read at run time inside the lane loops cost the
             # robust solves a third of their speed; same arithmetic, same answers).
             if loss == LINEAR:
-                _lm_evaluate_phase(state, lane_ranges, ax, ay, az)
+                _lm_evaluate_phase(state, lane_ranges, ax, ay, az, False, state)
             elif loss == HUBER:
                 _lm_robust_evaluate_phase(state, lane_ranges, ax, ay, az, HUBER, f_scale)
             elif loss == SOFT_L1:

@@ -29,8 +29,27 @@ import numpy as np
 from numba import njit, prange
 from pydantic import Field, Strict
 
-from anchorplan.positioning._lsq_common import BLOCK, CHUNK, GTOL, MAX_ITERATIONS, XTOL
-from anchorplan.positioning._mask import MIN_USABLE_3D
+from anchorplan.positioning._lm_evaluate import CACHE_E, CACHE_UX, CACHE_UY, CACHE_UZ, _lm_evaluate_phase
+from anchorplan.positioning._lm_lanes import (
+    _kernel_constants,
+    _lm_step_phase,
+    _lm_update_phase,
+    _load_lane,
+    _store_lane,
+)
+from anchorplan.positioning._lm_layout import (
+    _LEXTENT,
+    _LFRESH,
+    _LRADIUS,
+    _LSIZE,
+    _LSTATUS,
+    _LUSABLE,
+    _LX,
+    _LY,
+    _LZ,
+)
+from anchorplan.positioning._lsq_common import BLOCK, CHUNK, FASTMATH, GTOL, MAX_ITERATIONS, RUNNING, XTOL
+from anchorplan.positioning._mask import MIN_USABLE_3D, required_anchors, usable_count, write_unlocalizable
 from anchorplan.positioning._result import LocateResult
 from anchorplan.positioning._robust import F_SCALE, LevenbergMarquardtOptions, solve_checked
 from anchorplan.positioning._start import initial_positions
@@ -72,147 +91,178 @@ def _threads_for(n_problems: int) -> Iterator[None]:
         numba.set_num_threads(threads)
 
 
-# Lane state of ``_score_kernel``: per-lane fields at fixed offsets (× BLOCK), and per anchor and
-# lane the residual and unit vector (``cache[(4k + field)·BLOCK + j]``, fields ``_SE`` … ``_SUZ``).
-_SX, _SY, _SZ, _STOTAL, _SA00, _SA01, _SA02, _SA11, _SA12, _SA22 = (f * BLOCK for f in range(10))
+# Per-lane fields of the scores (× BLOCK): sums over the anchors, the cofactors and determinant
+# of A = Σ u_k u_kᵀ, and the running maximum of t² with its anchor.
+_STOTAL, _SA00, _SA01, _SA02, _SA11, _SA12, _SA22 = (f * BLOCK for f in range(7))
 _SC00, _SC01, _SC02, _SC11, _SC12, _SC22, _SDET, _SINVDET, _SDOF, _SCOUNT, _SBEST, _SWORST = (
-    f * BLOCK for f in range(10, 22)
+    f * BLOCK for f in range(7, 19)
 )
-_SFIELDS = 22 * BLOCK
-_SE, _SUX, _SUY, _SUZ = range(4)
+_SFIELDS = 19 * BLOCK
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
-def _score_kernel(ax, ay, az, ranges, positions, worst, score, usable):
-    """Per problem: the usable anchor with the largest |t_k|, that value (−1, 0 where none is scored)
-    and the usable-anchor count.
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
+def _score_lanes(lane, cache, lane_ranges, n_anchors):
+    """Per lane: the usable anchor with the largest ``t_k²`` (``_SWORST``, −1 if none), that ``t²``, the
+    usable-anchor count and det A, from the residuals and unit vectors that ``_lm_evaluate_phase``
+    kept at the lanes' points (``cache``).
 
-    ``BLOCK`` problems at a time, one per lane, anchors outside (as the LM lane kernel): the first
-    pass stores each residual and unit vector, the second reuses them for the leverages and
-    compares ``t_k²`` (one division per anchor). The operations per problem are those of a
-    scalar loop over its anchors in index order (a masked anchor adds +0.0 to the sums), so the
-    scores do not depend on the lanes.
+    Two passes over the anchors: the sums (a masked anchor adds +0.0), then the leverages and
+    ``t_k²`` (one division per anchor); the operations per lane are those of a scalar loop over
+    its anchors in index order, so the scores do not depend on the lanes.
+    """
+    for j in range(BLOCK):
+        lane[_STOTAL + j] = 0.0
+        lane[_SA00 + j] = 0.0
+        lane[_SA01 + j] = 0.0
+        lane[_SA02 + j] = 0.0
+        lane[_SA11 + j] = 0.0
+        lane[_SA12 + j] = 0.0
+        lane[_SA22 + j] = 0.0
+        lane[_SCOUNT + j] = 0.0
+        lane[_SBEST + j] = 0.0
+        lane[_SWORST + j] = -1.0
+    for k in range(n_anchors):
+        row = k * BLOCK
+        cached = 4 * row
+        for j in range(BLOCK):
+            e = cache[cached + CACHE_E * BLOCK + j]
+            ux = cache[cached + CACHE_UX * BLOCK + j]
+            uy = cache[cached + CACHE_UY * BLOCK + j]
+            uz = cache[cached + CACHE_UZ * BLOCK + j]
+            lane[_STOTAL + j] += e * e
+            lane[_SA00 + j] += ux * ux
+            lane[_SA01 + j] += ux * uy
+            lane[_SA02 + j] += ux * uz
+            lane[_SA11 + j] += uy * uy
+            lane[_SA12 + j] += uy * uz
+            lane[_SA22 + j] += uz * uz
+            lane[_SCOUNT + j] += 1.0 if lane_ranges[row + j] == lane_ranges[row + j] else 0.0
+    for j in range(BLOCK):
+        a00 = lane[_SA00 + j]
+        a01 = lane[_SA01 + j]
+        a02 = lane[_SA02 + j]
+        a11 = lane[_SA11 + j]
+        a12 = lane[_SA12 + j]
+        a22 = lane[_SA22 + j]
+        c00 = a11 * a22 - a12 * a12
+        c01 = a02 * a12 - a01 * a22
+        c02 = a01 * a12 - a02 * a11
+        lane[_SC00 + j] = c00
+        lane[_SC01 + j] = c01
+        lane[_SC02 + j] = c02
+        lane[_SC11 + j] = a00 * a22 - a02 * a02
+        lane[_SC12 + j] = a01 * a02 - a00 * a12
+        lane[_SC22 + j] = a00 * a11 - a01 * a01
+        lane[_SDET + j] = a00 * c00 + a01 * c01 + a02 * c02
+        lane[_SINVDET + j] = 1.0 / lane[_SDET + j]
+        lane[_SDOF + j] = lane[_SCOUNT + j] - 4.0
+    for k in range(n_anchors):
+        row = k * BLOCK
+        cached = 4 * row
+        for j in range(BLOCK):
+            use = lane_ranges[row + j] == lane_ranges[row + j]
+            e = cache[cached + CACHE_E * BLOCK + j]
+            ux = cache[cached + CACHE_UX * BLOCK + j]
+            uy = cache[cached + CACHE_UY * BLOCK + j]
+            uz = cache[cached + CACHE_UZ * BLOCK + j]
+            c00 = lane[_SC00 + j]
+            c01 = lane[_SC01 + j]
+            c02 = lane[_SC02 + j]
+            c11 = lane[_SC11 + j]
+            c12 = lane[_SC12 + j]
+            c22 = lane[_SC22 + j]
+            leverage = (
+                ux * (c00 * ux + c01 * uy + c02 * uz)
+                + uy * (c01 * ux + c11 * uy + c12 * uz)
+                + uz * (c02 * ux + c12 * uy + c22 * uz)
+            ) * lane[_SINVDET + j]
+            # t² = e² / (s_(k)² (1 − h)) = (n − 4) e² / (S (1 − h) − e²): one division, no
+            # square root per anchor (the largest t² is rooted once, by the caller).
+            squared = e * e
+            left = lane[_STOTAL + j] * (1.0 - leverage) - squared
+            t2 = lane[_SDOF + j] * squared / left if left > 0.0 else (np.inf if e != 0.0 else 0.0)
+            better = use & (leverage < LEVERAGE_CEILING) & (t2 > lane[_SBEST + j])
+            lane[_SBEST + j] = t2 if better else lane[_SBEST + j]
+            lane[_SWORST + j] = float(k) if better else lane[_SWORST + j]
+
+
+@njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
+def _score_and_step_kernel(ax, ay, az, ranges, answers, low, high, has_bounds, max_iterations, xtol, gtol, min_usable,
+                           with_scores, worst, score, usable, positions, converged, iterations, costs, unlocalizable,
+                           running):
+    """Scores at the answers and the first least-squares iteration from them, ``BLOCK`` problems per pass.
+
+    Each block of problems is loaded into the lanes as the LM lane kernel loads them
+    (``_load_lane``, the answers as starts) and goes through that kernel's phases twice: its
+    start evaluation, which also keeps the residuals and unit vectors for the scores
+    (``_score_lanes``, skipped unless ``with_scores``), and its first iteration. Each problem's
+    lane state after them is what the lane kernel's is after the same two passes, bit for bit
+    (same functions, same arithmetic): where that stopped the solve it is the lane kernel's
+    answer (``running`` False); elsewhere the caller re-solves from the answer. Problems with
+    fewer than ``min_usable`` usable ranges are written as unlocalizable (``running`` False).
     """
     n_problems = ranges.shape[0]
     n_anchors = ranges.shape[1]
     n_chunks = (n_problems + CHUNK - 1) // CHUNK
+    anchor_extent, initial_radius, lo0, lo1, lo2, hi0, hi1, hi2 = _kernel_constants(ax, ay, az, low, high, has_bounds)
+    limit = float(max_iterations)
     for chunk in prange(n_chunks):
+        state = np.zeros(_LSIZE)
         lane = np.zeros(_SFIELDS)
         lane_ranges = np.empty(n_anchors * BLOCK)
         cache = np.zeros(4 * n_anchors * BLOCK)
+        solved = np.zeros(BLOCK, dtype=np.bool_)
         stop = min(n_problems, (chunk + 1) * CHUNK)
         for first in range(chunk * CHUNK, stop, BLOCK):
             for j in range(BLOCK):
                 i = first + j
-                inside = i < stop
-                lane[_SX + j] = positions[i, 0] if inside else 0.0
-                lane[_SY + j] = positions[i, 1] if inside else 0.0
-                lane[_SZ + j] = positions[i, 2] if inside else 0.0
-                for k in range(n_anchors):
-                    lane_ranges[k * BLOCK + j] = ranges[i, k] if inside else np.nan
-                lane[_STOTAL + j] = 0.0
-                lane[_SA00 + j] = 0.0
-                lane[_SA01 + j] = 0.0
-                lane[_SA02 + j] = 0.0
-                lane[_SA11 + j] = 0.0
-                lane[_SA12 + j] = 0.0
-                lane[_SA22 + j] = 0.0
-                lane[_SCOUNT + j] = 0.0
-                lane[_SBEST + j] = 0.0
-                lane[_SWORST + j] = -1.0
-            for k in range(n_anchors):
-                axk = ax[k]
-                ayk = ay[k]
-                azk = az[k]
-                row = k * BLOCK
-                cached = 4 * k * BLOCK
-                for j in range(BLOCK):
-                    r = lane_ranges[row + j]
-                    use = r == r
-                    dx = lane[_SX + j] - axk
-                    dy = lane[_SY + j] - ayk
-                    dz = lane[_SZ + j] - azk
-                    d = np.sqrt(dx * dx + dy * dy + dz * dz)
-                    inv_d = 1.0 / d
-                    e = d - r
-                    e = e if use else 0.0
-                    ux = dx * inv_d if use else 0.0
-                    uy = dy * inv_d if use else 0.0
-                    uz = dz * inv_d if use else 0.0
-                    cache[cached + _SE * BLOCK + j] = e
-                    cache[cached + _SUX * BLOCK + j] = ux
-                    cache[cached + _SUY * BLOCK + j] = uy
-                    cache[cached + _SUZ * BLOCK + j] = uz
-                    lane[_STOTAL + j] += e * e
-                    lane[_SA00 + j] += ux * ux
-                    lane[_SA01 + j] += ux * uy
-                    lane[_SA02 + j] += ux * uz
-                    lane[_SA11 + j] += uy * uy
-                    lane[_SA12 + j] += uy * uz
-                    lane[_SA22 + j] += uz * uz
-                    lane[_SCOUNT + j] += 1.0 if use else 0.0
-            for j in range(BLOCK):
-                a00 = lane[_SA00 + j]
-                a01 = lane[_SA01 + j]
-                a02 = lane[_SA02 + j]
-                a11 = lane[_SA11 + j]
-                a12 = lane[_SA12 + j]
-                a22 = lane[_SA22 + j]
-                c00 = a11 * a22 - a12 * a12
-                c01 = a02 * a12 - a01 * a22
-                c02 = a01 * a12 - a02 * a11
-                lane[_SC00 + j] = c00
-                lane[_SC01 + j] = c01
-                lane[_SC02 + j] = c02
-                lane[_SC11 + j] = a00 * a22 - a02 * a02
-                lane[_SC12 + j] = a01 * a02 - a00 * a12
-                lane[_SC22 + j] = a00 * a11 - a01 * a01
-                lane[_SDET + j] = a00 * c00 + a01 * c01 + a02 * c02
-                lane[_SINVDET + j] = 1.0 / lane[_SDET + j]
-                lane[_SDOF + j] = lane[_SCOUNT + j] - 4.0
-            for k in range(n_anchors):
-                row = k * BLOCK
-                cached = 4 * k * BLOCK
-                for j in range(BLOCK):
-                    use = lane_ranges[row + j] == lane_ranges[row + j]
-                    e = cache[cached + _SE * BLOCK + j]
-                    ux = cache[cached + _SUX * BLOCK + j]
-                    uy = cache[cached + _SUY * BLOCK + j]
-                    uz = cache[cached + _SUZ * BLOCK + j]
-                    c00 = lane[_SC00 + j]
-                    c01 = lane[_SC01 + j]
-                    c02 = lane[_SC02 + j]
-                    c11 = lane[_SC11 + j]
-                    c12 = lane[_SC12 + j]
-                    c22 = lane[_SC22 + j]
-                    leverage = (
-                        ux * (c00 * ux + c01 * uy + c02 * uz)
-                        + uy * (c01 * ux + c11 * uy + c12 * uz)
-                        + uz * (c02 * ux + c12 * uy + c22 * uz)
-                    ) * lane[_SINVDET + j]
-                    # t² = e² / (s_(k)² (1 − h)) = (n − 4) e² / (S (1 − h) − e²): one division, no
-                    # square root per anchor (the largest t² is rooted once, below).
-                    squared = e * e
-                    left = lane[_STOTAL + j] * (1.0 - leverage) - squared
-                    t2 = lane[_SDOF + j] * squared / left if left > 0.0 else (np.inf if e != 0.0 else 0.0)
-                    better = use & (leverage < LEVERAGE_CEILING) & (t2 > lane[_SBEST + j])
-                    lane[_SBEST + j] = t2 if better else lane[_SBEST + j]
-                    lane[_SWORST + j] = float(k) if better else lane[_SWORST + j]
+                solved[j] = i < stop and usable_count(ranges, i) >= min_usable
+                if solved[j]:
+                    _load_lane(state, lane_ranges, j, i, ranges, answers, ax, ay, az, lo0, lo1, lo2, hi0, hi1, hi2,
+                               anchor_extent, initial_radius)
+                else:
+                    # Not solved (unlocalizable, or past the chunk's end): an inert lane at the
+                    # origin whose results are not stored; its ranges still give the usable count.
+                    state[_LX + j] = 0.0
+                    state[_LY + j] = 0.0
+                    state[_LZ + j] = 0.0
+                    state[_LFRESH + j] = 1.0
+                    state[_LSTATUS + j] = RUNNING
+                    state[_LEXTENT + j] = 0.0
+                    state[_LRADIUS + j] = 1.0
+                    state[_LUSABLE + j] = 0.0
+                    for k in range(n_anchors):
+                        lane_ranges[k * BLOCK + j] = ranges[i, k] if i < stop else np.nan
+            _lm_step_phase(state, lo0, lo1, lo2, hi0, hi1, hi2, has_bounds, xtol, gtol)
+            _lm_evaluate_phase(state, lane_ranges, ax, ay, az, True, cache)
+            if with_scores:
+                _score_lanes(lane, cache, lane_ranges, n_anchors)
+            _lm_update_phase(state, limit)
+            _lm_step_phase(state, lo0, lo1, lo2, hi0, hi1, hi2, has_bounds, xtol, gtol)
+            _lm_evaluate_phase(state, lane_ranges, ax, ay, az, False, cache)
+            _lm_update_phase(state, limit)
             for j in range(BLOCK):
                 i = first + j
                 if i >= stop:
                     break
-                count = int(lane[_SCOUNT + j])
-                usable[i] = count
-                scored = (
-                    count >= MIN_TO_REJECT
-                    and np.isfinite(positions[i, 0])
-                    and np.isfinite(positions[i, 1])
-                    and np.isfinite(positions[i, 2])
-                    and lane[_SDET + j] > 0.0
-                )
-                worst[i] = int(lane[_SWORST + j]) if scored else -1
-                score[i] = np.sqrt(lane[_SBEST + j]) if scored else 0.0
+                if with_scores:
+                    count = int(lane[_SCOUNT + j])
+                    usable[i] = count
+                    scored = (
+                        count >= MIN_TO_REJECT
+                        and np.isfinite(answers[i, 0])
+                        and np.isfinite(answers[i, 1])
+                        and np.isfinite(answers[i, 2])
+                        and lane[_SDET + j] > 0.0
+                    )
+                    worst[i] = int(lane[_SWORST + j]) if scored else -1
+                    score[i] = np.sqrt(lane[_SBEST + j]) if scored else 0.0
+                if solved[j]:
+                    _store_lane(state, j, i, positions, converged, iterations, costs)
+                    running[i] = state[_LSTATUS + j] == RUNNING
+                else:
+                    write_unlocalizable(i, positions, converged, iterations, costs, unlocalizable)
+                    running[i] = False
 
 
 class Scores(NamedTuple):
@@ -225,6 +275,81 @@ class Scores(NamedTuple):
     """(M,) float64 [-]: its |t_k| (0 where ``worst`` is −1; +inf where the other anchors fit exactly)."""
     usable: np.ndarray
     """(M,) int64: usable (non-NaN) ranges."""
+
+
+def _fields(result: LocateResult) -> tuple[np.ndarray, ...]:
+    """A flat result's arrays (positions, converged, iterations, cost, unlocalizable), to fill or copy rows."""
+    return result.positions, result.converged, result.iterations, result.cost, result.unlocalizable
+
+
+class FirstStep(NamedTuple):
+    """What ``score_and_step`` finds: the scores, and the least-squares solve after one iteration."""
+
+    scores: Scores
+    result: LocateResult
+    """Flat ``(M,)``: each problem's lane state after the start evaluation and one iteration."""
+    running: np.ndarray
+    """(M,) bool: problems whose solve had not stopped (the lane kernel's answer needs more iterations)."""
+
+
+def score_and_step(
+    anchors: np.ndarray,
+    ranges: np.ndarray,
+    answers: np.ndarray,
+    bounds: np.ndarray | None = None,
+    *,
+    max_iterations: int = MAX_ITERATIONS,
+    xtol: float = XTOL,
+    gtol: float = GTOL,
+    with_scores: bool = True,
+) -> FirstStep:
+    """Scores at the answers, and plain least squares from them up to its first iteration, in one pass.
+
+    Parameters
+    ----------
+    anchors : (K, 3) array [m]
+    ranges : (M, K) array [m]
+        NaN masks an anchor.
+    answers : (M, 3) array [m]
+        The (robust) answers: where the residuals are scored and the least-squares solve starts.
+    bounds : (2, 3) array [m], optional
+    max_iterations, xtol, gtol
+        As ``levenberg_marquardt``.
+    with_scores : bool
+        Compute the scores (else ``scores`` holds uninitialised arrays).
+
+    Returns
+    -------
+    FirstStep
+        Where ``running`` is False, ``result`` is ``levenberg_marquardt(anchors, ranges, answers,
+        bounds, ...)``'s answer, bit for bit.
+    """
+    n_problems = ranges.shape[0]
+    scores = Scores(np.empty(n_problems, dtype=np.int64), np.empty(n_problems), np.empty(n_problems, dtype=np.int64))
+    result = LocateResult(np.empty((n_problems, 3)), np.empty(n_problems, dtype=np.bool_),
+                          np.empty(n_problems, dtype=np.int64), np.empty(n_problems),
+                          np.zeros(n_problems, dtype=np.bool_))
+    running = np.empty(n_problems, dtype=np.bool_)
+    box = bounds if bounds is not None else np.zeros((2, 3))
+    _score_and_step_kernel(
+        np.ascontiguousarray(anchors[:, 0]),
+        np.ascontiguousarray(anchors[:, 1]),
+        np.ascontiguousarray(anchors[:, 2]),
+        np.ascontiguousarray(ranges),
+        np.ascontiguousarray(answers),
+        box[0].copy(),
+        box[1].copy(),
+        bounds is not None,
+        int(max_iterations),
+        float(xtol),
+        float(gtol),
+        required_anchors(bounds),
+        with_scores,
+        *scores,
+        *_fields(result),
+        running,
+    )
+    return FirstStep(scores, result, running)
 
 
 def score_residuals(anchors: np.ndarray, ranges: np.ndarray, positions: np.ndarray) -> Scores:
@@ -242,17 +367,7 @@ def score_residuals(anchors: np.ndarray, ranges: np.ndarray, positions: np.ndarr
     -------
     Scores
     """
-    n_problems = ranges.shape[0]
-    scores = Scores(np.empty(n_problems, dtype=np.int64), np.empty(n_problems), np.empty(n_problems, dtype=np.int64))
-    _score_kernel(
-        np.ascontiguousarray(anchors[:, 0]),
-        np.ascontiguousarray(anchors[:, 1]),
-        np.ascontiguousarray(anchors[:, 2]),
-        np.ascontiguousarray(ranges),
-        np.ascontiguousarray(positions),
-        *scores,
-    )
-    return scores
+    return score_and_step(anchors, ranges, positions).scores
 
 
 class RejectOptions(LevenbergMarquardtOptions):
@@ -334,15 +449,24 @@ def levenberg_marquardt_reject(
     robust = solve_checked(anchors, flat, start, box, **huber)
     positions = robust.positions
     iterations = robust.iterations
+    # The answer is least squares on the anchors kept, from the (last) Huber answer: for every
+    # problem, also where all residuals there are within C (a least-squares stationary point
+    # too): from there the least-squares solve still moves it by up to ~1e-7 m (the Huber solve
+    # stops once its predicted decrease is within the cost's rounding noise, NOISE_FACTOR, so
+    # up to ~1e-7 m short of the minimum; the least-squares solve takes one more step), and by
+    # decimetres where the Huber solve stopped at a wall of the box (its trust radius shrunk
+    # there; the least-squares solve starts with a fresh one). Nearly every such solve stops
+    # after one iteration, so it is begun in the scoring pass (``score_and_step``: one start
+    # evaluation serves the scores and the solve) and only the few still running are solved on.
+    first = score_and_step(anchors, flat, positions, box, max_iterations=max_iterations, xtol=xtol, gtol=gtol,
+                           with_scores=n_anchors > MIN_USABLE_3D)
+    final, running = first.result, first.running
     # The problems that drop an anchor (those of the first round; later rounds' are among them),
     # their ranges with the dropped anchors NaN, and where the current round's ones are in there.
     changed = masked = where = None
-    subset = flat
-    answers = positions
-    # No round with K = 4 (a drop needs MIN_TO_REJECT usable anchors): no scoring pass either.
+    scores = first.scores
+    # No round with K = 4 (a drop needs MIN_TO_REJECT usable anchors): no scores either.
     for _ in range(n_anchors - MIN_USABLE_3D):
-        with _threads_for(subset.shape[0]):
-            scores = score_residuals(anchors, subset, answers)
         drop = (scores.worst >= 0) & (scores.score > limit[scores.usable])
         if not drop.any():
             break
@@ -354,29 +478,42 @@ def levenberg_marquardt_reject(
             where = where[drop]
         masked[where, scores.worst[drop]] = np.nan
         subset = masked[where]
+        rows = changed[where]
         with _threads_for(subset.shape[0]):
             # From the linear start without the dropped anchor (from the last answer, a dropped
             # outlier's pull lingers: 16 % of the planted 5 m outliers then end elsewhere, 2 % so).
             restart = initial_positions(anchors, subset, "linear", box)
             again = solve_checked(anchors, subset, restart, box, **huber)
-        answers = again.positions
-        positions[changed[where]] = answers
-        iterations[changed[where]] += again.iterations
-    # The answer: least squares on the anchors kept, from the robust answer. Every problem, also
-    # where the Huber answer has all residuals within C (a least-squares stationary point too):
-    # from there the least-squares solve still moves it by up to ~1e-7 m, and by decimetres
-    # where the Huber solve stopped at a wall of the box. One solve of all problems on their
-    # original ranges (no copy of them) and one of those that dropped an anchor on what they
-    # kept, whose answers replace the first's (every problem's solve is independent of the others).
-    final = solve_checked(anchors, flat, positions, box, **plain)
-    if changed is not None:
-        with _threads_for(changed.size):
-            kept = solve_checked(anchors, masked, positions[changed], box, **plain)
-        final.positions[changed] = kept.positions
-        final.converged[changed] = kept.converged
-        final.iterations[changed] = kept.iterations
-        final.cost[changed] = kept.cost
-        final.unlocalizable[changed] = kept.unlocalizable
+            step = score_and_step(anchors, subset, again.positions, box, max_iterations=max_iterations, xtol=xtol,
+                                  gtol=gtol)
+        positions[rows] = again.positions
+        iterations[rows] += again.iterations
+        for field, value in zip(_fields(final), _fields(step.result)):
+            field[rows] = value
+        running[rows] = step.running
+        scores = step.scores
+    if multistart:
+        # The mirror restart needs the whole solve: one of all problems on their original
+        # ranges and one of those that dropped an anchor on what they kept, whose answers
+        # replace the first's (every problem's solve is independent of the others).
+        final = solve_checked(anchors, flat, positions, box, **plain)
+        if changed is not None:
+            with _threads_for(changed.size):
+                kept = solve_checked(anchors, masked, positions[changed], box, **plain)
+            for field, value in zip(_fields(final), _fields(kept)):
+                field[changed] = value
+    elif running.any():
+        rest = np.flatnonzero(running)
+        kept_ranges = flat[rest]
+        if changed is not None:
+            row_of = np.full(flat.shape[0], -1)
+            row_of[changed] = np.arange(changed.size)
+            dropped = row_of[rest] >= 0
+            kept_ranges[dropped] = masked[row_of[rest][dropped]]
+        with _threads_for(rest.size):
+            solved = solve_checked(anchors, kept_ranges, positions[rest], box, **plain)
+        for field, value in zip(_fields(final), _fields(solved)):
+            field[rest] = value
     return LocateResult(final.positions, final.converged, final.iterations + iterations, final.cost,
                         final.unlocalizable)
 
