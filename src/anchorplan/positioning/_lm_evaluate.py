@@ -7,7 +7,8 @@ Cost, gradient and Hessian at every lane's trial point, anchors outside, lanes i
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import intrinsic
 
 from anchorplan.positioning._lm_layout import (
     CAUCHY_FOLD,
@@ -72,13 +73,124 @@ def _robust_terms(e, loss, f_scale):
     return z, weight, (rise if rise > 0.0 else 0.0) * weight * weight
 
 
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """``a·b + c`` rounded once (``llvm.fma``), where the code is compiled without contraction."""
+    signature = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, arguments):
+        return builder.fma(*arguments)
+
+    return signature, codegen
+
+
+def _double(hex_bits: str) -> float:
+    return float(np.frombuffer(bytes.fromhex(hex_bits)[::-1], dtype=np.float64)[0])
+
+
+# fdlibm's log1p (glibc's sysdeps/ieee754/dbl-64/s_log1p.c): ln 2 in two parts and the
+# coefficients Lp1 … Lp7 of its minimax polynomial in s² (s = f / (2 + f)), bit patterns as there.
+_LN2_HI, _LN2_LO = _double("3fe62e42fee00000"), _double("3dea39ef35793c76")
+_LP1, _LP2, _LP3, _LP4, _LP5, _LP6, _LP7 = (
+    _double(bits) for bits in ("3fe5555555555593", "3fd999999997fa04", "3fd2492494229359", "3fcc71c51d8e78af",
+                               "3fc7466496cb03de", "3fc39a09d078c69f", "3fc2f112df3e5244")
+)
+_TWO_THIRDS = _double("3fe5555555555555")
+_REDUCE_ABOVE = _double("3fda827a00000000")
+"""x ≥ this (high word 0x3FDA827A, ≈ 0.41421): 1 + x is reduced to 2^k · u, u ∈ [√2/2, √2)."""
+_HALVE_ABOVE = _double("3ff6a09e00000000")
+"""A mantissa m ∈ [1, 2) at or above this (top 20 bits ≥ 0x6a09e, ≈ √2) is halved, k + 1."""
+_FLAT_BELOW = _double("3ff0000100000000")
+"""m below this (its top 20 bits zero): |f| < 2⁻²⁰, where fdlibm takes a shorter polynomial."""
+_FLAT_ABOVE = _double("3fffffd000000000")
+"""Halved m at or above this before halving (top 20 bits ≥ 0xffffd): the same short polynomial."""
+
+
+@njit(cache=True, error_model="numpy")
+def _log1p_lanes(state, field):
+    """``state[field + j] ← log1p(state[field + j])`` for the ``BLOCK`` lanes, x ≥ 0 or NaN, vectorised.
+
+    The scalar ``np.log1p`` is a libm call per lane (a quarter of a Cauchy solve at K = 4). This is
+    fdlibm's algorithm — ``1 + x = 2^k (1 + f)``, ``log1p(x) = k ln 2 + c + 2s + 2s³/3 + …`` with
+    ``s = f/(2 + f)`` and the rounding correction c of ``1 + x`` — with its branches as selects and
+    its exponent and mantissa taken by exact power-of-two scaling instead of bit fields, and each
+    multiply-add that glibc 2.36's FMA build (``__log1p_fma``) fuses written as ``_fma``: its
+    results are the same bits (checked on 7 million x around every branch boundary,
+    ``tests/positioning/test_robust_solvers.py``). Compiled without contraction so that no other
+    multiply-add is fused. Negative x (never a product of factors 1 + z ≥ 1) is not handled.
+    """
+    for j in range(BLOCK):
+        x = state[field + j]
+        # 1 + x = 2^k m, m ∈ [1, 2): ten exact scalings by 2^-b (u < 2^1024).
+        below = x < 9007199254740992.0
+        u = 1.0 + x if below else x
+        m = u
+        k = 0.0
+        big = m >= 1.3407807929942597e+154
+        m = m * 7.458340731200207e-155 if big else m
+        k = k + 512.0 if big else k
+        big = m >= 1.157920892373162e+77
+        m = m * 8.636168555094445e-78 if big else m
+        k = k + 256.0 if big else k
+        big = m >= 3.402823669209385e+38
+        m = m * 2.938735877055719e-39 if big else m
+        k = k + 128.0 if big else k
+        big = m >= 1.8446744073709552e+19
+        m = m * 5.421010862427522e-20 if big else m
+        k = k + 64.0 if big else k
+        big = m >= 4294967296.0
+        m = m * 2.3283064365386963e-10 if big else m
+        k = k + 32.0 if big else k
+        big = m >= 65536.0
+        m = m * 1.52587890625e-05 if big else m
+        k = k + 16.0 if big else k
+        big = m >= 256.0
+        m = m * 0.00390625 if big else m
+        k = k + 8.0 if big else k
+        big = m >= 16.0
+        m = m * 0.0625 if big else m
+        k = k + 4.0 if big else k
+        big = m >= 4.0
+        m = m * 0.25 if big else m
+        k = k + 2.0 if big else k
+        big = m >= 2.0
+        m = m * 0.5 if big else m
+        k = k + 1.0 if big else k
+        correction = (1.0 - (u - x) if k > 0.0 else x - (u - 1.0)) / u
+        c = correction if below else 0.0
+        halve = m >= _HALVE_ABOVE
+        flat = m * 2.0 >= _FLAT_ABOVE if halve else m < _FLAT_BELOW
+        k = k + 1.0 if halve else k
+        m = m * 0.5 if halve else m
+        reduced = x >= _REDUCE_ABOVE
+        f = m - 1.0 if reduced else x
+        hfsq = (0.5 * f) * f
+        s = f / (2.0 + f)
+        z = s * s
+        z2 = z * z
+        z4 = z2 * z2
+        z6 = z2 * z4
+        r = _fma(z6, _fma(z, _LP7, _LP6), _fma(z4, _fma(z, _LP5, _LP4), _fma(z, _LP1, z2 * _fma(z, _LP3, _LP2))))
+        t = (r + hfsq) * s
+        klo = _fma(k, _LN2_LO, c)
+        long_form = _fma(k, _LN2_HI, -((hfsq - (t + klo)) - f))
+        short_form = _fma(k, _LN2_HI, -((_fma(-f, _TWO_THIRDS, 1.0) * hfsq - klo) - f))
+        exact = _fma(k, _LN2_HI, klo)
+        result = ((exact if f == 0.0 else short_form) if flat else long_form) if reduced else x - (hfsq - t)
+        # |x| < 2⁻²⁹: x − x²/2 (x itself below 2⁻⁵⁴); inf and NaN: x + x.
+        small = _fma(-(x * x), 0.5, x) if x >= 5.551115123125783e-17 else x
+        result = result if x >= 1.862645149230957e-09 else small
+        state[field + j] = result if x - x == 0.0 else x + x
+
+
 @njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
 def _fold_cauchy_products(state, c2):
     """Cauchy lanes: add ``C² ln(Π (1 + z_k))`` of the anchors since the last fold to the cost; restart.
 
     ``_LPRODUCT`` holds ``P = Π (1 + z_k) − 1``, updated as ``P ← P + z + P z``."""
+    _log1p_lanes(state, _LPRODUCT)
     for j in range(BLOCK):
-        state[_LNC + j] += c2 * np.log1p(state[_LPRODUCT + j])
+        state[_LNC + j] += c2 * state[_LPRODUCT + j]
         state[_LPRODUCT + j] = 0.0
 
 

@@ -188,14 +188,15 @@ def _score_lanes(lane, cache, lane_ranges, n_anchors):
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
 def _score_and_step_kernel(ax, ay, az, ranges, answers, low, high, has_bounds, max_iterations, xtol, gtol, min_usable,
-                           with_scores, worst, score, usable, positions, converged, iterations, costs, unlocalizable,
-                           running):
+                           with_scores, thresholds, worst, score, usable, drop, positions, converged, iterations, costs,
+                           unlocalizable, running):
     """Scores at the answers and the first least-squares iteration from them, ``BLOCK`` problems per pass.
 
     Each block of problems is loaded into the lanes as the LM lane kernel loads them
     (``_load_lane``, the answers as starts) and goes through that kernel's phases twice: its
     start evaluation, which also keeps the residuals and unit vectors for the scores
-    (``_score_lanes``, skipped unless ``with_scores``), and its first iteration. Each problem's
+    (``_score_lanes``, skipped unless ``with_scores``; ``drop``: the score exceeds
+    ``thresholds[usable count]``), and its first iteration. Each problem's
     lane state after them is what the lane kernel's is after the same two passes, bit for bit
     (same functions, same arithmetic): where that stopped the solve it is the lane kernel's
     answer (``running`` False); elsewhere the caller re-solves from the answer. Problems with
@@ -257,6 +258,7 @@ def _score_and_step_kernel(ax, ay, az, ranges, answers, low, high, has_bounds, m
                     )
                     worst[i] = int(lane[_SWORST + j]) if scored else -1
                     score[i] = np.sqrt(lane[_SBEST + j]) if scored else 0.0
+                    drop[i] = scored and score[i] > thresholds[count]
                 if solved[j]:
                     _store_lane(state, j, i, positions, converged, iterations, costs)
                     running[i] = state[_LSTATUS + j] == RUNNING
@@ -290,6 +292,8 @@ class FirstStep(NamedTuple):
     """Flat ``(M,)``: each problem's lane state after the start evaluation and one iteration."""
     running: np.ndarray
     """(M,) bool: problems whose solve had not stopped (the lane kernel's answer needs more iterations)."""
+    drop: np.ndarray
+    """(M,) bool: a score was computed and exceeds the threshold for the problem's usable-anchor count."""
 
 
 def score_and_step(
@@ -302,6 +306,7 @@ def score_and_step(
     xtol: float = XTOL,
     gtol: float = GTOL,
     with_scores: bool = True,
+    thresholds: np.ndarray | None = None,
 ) -> FirstStep:
     """Scores at the answers, and plain least squares from them up to its first iteration, in one pass.
 
@@ -316,7 +321,9 @@ def score_and_step(
     max_iterations, xtol, gtol
         As ``levenberg_marquardt``.
     with_scores : bool
-        Compute the scores (else ``scores`` holds uninitialised arrays).
+        Compute the scores (else ``scores`` and ``drop`` hold uninitialised arrays).
+    thresholds : (K + 1,) array [-], optional
+        Largest |t| kept, by usable-anchor count (default: none is dropped).
 
     Returns
     -------
@@ -330,6 +337,8 @@ def score_and_step(
                           np.empty(n_problems, dtype=np.int64), np.empty(n_problems),
                           np.zeros(n_problems, dtype=np.bool_))
     running = np.empty(n_problems, dtype=np.bool_)
+    drop = np.empty(n_problems, dtype=np.bool_)
+    limits = np.full(ranges.shape[1] + 1, np.inf) if thresholds is None else np.ascontiguousarray(thresholds, dtype=float)
     box = bounds if bounds is not None else np.zeros((2, 3))
     _score_and_step_kernel(
         np.ascontiguousarray(anchors[:, 0]),
@@ -345,11 +354,13 @@ def score_and_step(
         float(gtol),
         required_anchors(bounds),
         with_scores,
+        limits,
         *scores,
+        drop,
         *_fields(result),
         running,
     )
-    return FirstStep(scores, result, running)
+    return FirstStep(scores, result, running, drop)
 
 
 def score_residuals(anchors: np.ndarray, ranges: np.ndarray, positions: np.ndarray) -> Scores:
@@ -458,16 +469,15 @@ def levenberg_marquardt_reject(
     # there; the least-squares solve starts with a fresh one). Nearly every such solve stops
     # after one iteration, so it is begun in the scoring pass (``score_and_step``: one start
     # evaluation serves the scores and the solve) and only the few still running are solved on.
-    first = score_and_step(anchors, flat, positions, box, max_iterations=max_iterations, xtol=xtol, gtol=gtol,
-                           with_scores=n_anchors > MIN_USABLE_3D)
+    steps = {"max_iterations": max_iterations, "xtol": xtol, "gtol": gtol, "thresholds": limit}
+    first = score_and_step(anchors, flat, positions, box, with_scores=n_anchors > MIN_USABLE_3D, **steps)
     final, running = first.result, first.running
     # The problems that drop an anchor (those of the first round; later rounds' are among them),
     # their ranges with the dropped anchors NaN, and where the current round's ones are in there.
     changed = masked = where = None
-    scores = first.scores
+    scores, drop = first.scores, first.drop
     # No round with K = 4 (a drop needs MIN_TO_REJECT usable anchors): no scores either.
     for _ in range(n_anchors - MIN_USABLE_3D):
-        drop = (scores.worst >= 0) & (scores.score > limit[scores.usable])
         if not drop.any():
             break
         if changed is None:
@@ -484,14 +494,13 @@ def levenberg_marquardt_reject(
             # outlier's pull lingers: 16 % of the planted 5 m outliers then end elsewhere, 2 % so).
             restart = initial_positions(anchors, subset, "linear", box)
             again = solve_checked(anchors, subset, restart, box, **huber)
-            step = score_and_step(anchors, subset, again.positions, box, max_iterations=max_iterations, xtol=xtol,
-                                  gtol=gtol)
+            step = score_and_step(anchors, subset, again.positions, box, **steps)
         positions[rows] = again.positions
         iterations[rows] += again.iterations
         for field, value in zip(_fields(final), _fields(step.result)):
             field[rows] = value
         running[rows] = step.running
-        scores = step.scores
+        scores, drop = step.scores, step.drop
     if multistart:
         # The mirror restart needs the whole solve: one of all problems on their original
         # ranges and one of those that dropped an anchor on what they kept, whose answers
@@ -506,16 +515,16 @@ def levenberg_marquardt_reject(
         rest = np.flatnonzero(running)
         kept_ranges = flat[rest]
         if changed is not None:
-            row_of = np.full(flat.shape[0], -1)
-            row_of[changed] = np.arange(changed.size)
-            dropped = row_of[rest] >= 0
-            kept_ranges[dropped] = masked[row_of[rest][dropped]]
+            # ``changed`` is sorted: where each of ``rest`` would be in it, and whether it is.
+            row = np.minimum(np.searchsorted(changed, rest), changed.size - 1)
+            dropped = changed[row] == rest
+            kept_ranges[dropped] = masked[row[dropped]]
         with _threads_for(rest.size):
             solved = solve_checked(anchors, kept_ranges, positions[rest], box, **plain)
         for field, value in zip(_fields(final), _fields(solved)):
             field[rest] = value
-    return LocateResult(final.positions, final.converged, final.iterations + iterations, final.cost,
-                        final.unlocalizable)
+    final.iterations[...] += iterations
+    return final
 
 
 levenberg_marquardt_reject.options_model = RejectOptions  # type: ignore[attr-defined]
