@@ -159,7 +159,7 @@ def _log1p_lanes(state, field):
         correction = (1.0 - (u - x) if k > 0.0 else x - (u - 1.0)) / u
         c = correction if below else 0.0
         halve = m >= _HALVE_ABOVE
-        flat = m * 2.0 >= _FLAT_ABOVE if halve else m < _FLAT_BELOW
+        flat = m >= _FLAT_ABOVE if halve else m < _FLAT_BELOW
         k = k + 1.0 if halve else k
         m = m * 0.5 if halve else m
         reduced = x >= _REDUCE_ABOVE

@@ -94,22 +94,15 @@ def _threads_for(n_problems: int) -> Iterator[None]:
 # Per-lane fields of the scores (× BLOCK): sums over the anchors, the cofactors and determinant
 # of A = Σ u_k u_kᵀ, and the running maximum of t² with its anchor.
 _STOTAL, _SA00, _SA01, _SA02, _SA11, _SA12, _SA22 = (f * BLOCK for f in range(7))
-_SC00, _SC01, _SC02, _SC11, _SC12, _SC22, _SDET, _SINVDET, _SDOF, _SCOUNT, _SBEST, _SWORST = (
-    f * BLOCK for f in range(7, 19)
+_SC00, _SC01, _SC02, _SC11, _SC12, _SC22, _SDET, _SINVDET, _SDOF, _SCOUNT, _SBEST, _SWORST, _SLARGEST = (
+    f * BLOCK for f in range(7, 20)
 )
-_SFIELDS = 19 * BLOCK
+_SFIELDS = 20 * BLOCK
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
-def _score_lanes(lane, cache, lane_ranges, n_anchors):
-    """Per lane: the usable anchor with the largest ``t_k²`` (``_SWORST``, −1 if none), that ``t²``, the
-    usable-anchor count and det A, from the residuals and unit vectors that ``_lm_evaluate_phase``
-    kept at the lanes' points (``cache``).
-
-    Two passes over the anchors: the sums (a masked anchor adds +0.0), then the leverages and
-    ``t_k²`` (one division per anchor); the operations per lane are those of a scalar loop over
-    its anchors in index order, so the scores do not depend on the lanes.
-    """
+def _clear_sums(lane):
+    """Per lane: the score sums, count, running maximum and largest squared residual set to their start."""
     for j in range(BLOCK):
         lane[_STOTAL + j] = 0.0
         lane[_SA00 + j] = 0.0
@@ -121,22 +114,77 @@ def _score_lanes(lane, cache, lane_ranges, n_anchors):
         lane[_SCOUNT + j] = 0.0
         lane[_SBEST + j] = 0.0
         lane[_SWORST + j] = -1.0
+        lane[_SLARGEST + j] = 0.0
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
+def _add_to_sums(lane, j, e, ux, uy, uz, use):
+    """Lane j: one anchor's residual e [m] and unit vector u into S = Σ e², A = Σ u uᵀ, the count and max e²."""
+    squared = e * e
+    lane[_STOTAL + j] += squared
+    lane[_SLARGEST + j] = squared if squared > lane[_SLARGEST + j] else lane[_SLARGEST + j]
+    lane[_SA00 + j] += ux * ux
+    lane[_SA01 + j] += ux * uy
+    lane[_SA02 + j] += ux * uz
+    lane[_SA11 + j] += uy * uy
+    lane[_SA12 + j] += uy * uz
+    lane[_SA22 + j] += uz * uz
+    lane[_SCOUNT + j] += 1.0 if use else 0.0
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
+def _sums_from_cache(lane, cache, lane_ranges, n_anchors):
+    """Per lane: the score sums from the residuals and unit vectors ``_lm_evaluate_phase`` kept."""
+    _clear_sums(lane)
     for k in range(n_anchors):
         row = k * BLOCK
         cached = 4 * row
         for j in range(BLOCK):
-            e = cache[cached + CACHE_E * BLOCK + j]
-            ux = cache[cached + CACHE_UX * BLOCK + j]
-            uy = cache[cached + CACHE_UY * BLOCK + j]
-            uz = cache[cached + CACHE_UZ * BLOCK + j]
-            lane[_STOTAL + j] += e * e
-            lane[_SA00 + j] += ux * ux
-            lane[_SA01 + j] += ux * uy
-            lane[_SA02 + j] += ux * uz
-            lane[_SA11 + j] += uy * uy
-            lane[_SA12 + j] += uy * uz
-            lane[_SA22 + j] += uz * uz
-            lane[_SCOUNT + j] += 1.0 if lane_ranges[row + j] == lane_ranges[row + j] else 0.0
+            _add_to_sums(lane, j, cache[cached + CACHE_E * BLOCK + j], cache[cached + CACHE_UX * BLOCK + j],
+                         cache[cached + CACHE_UY * BLOCK + j], cache[cached + CACHE_UZ * BLOCK + j],
+                         lane_ranges[row + j] == lane_ranges[row + j])
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
+def _sums_at_points(state, lane, lane_ranges, ax, ay, az, cache):
+    """Per lane: residuals and unit vectors at the lane's point, kept (as ``_lm_evaluate_phase`` keeps
+    them) and added to the score sums in the same pass: for scores without a least-squares step."""
+    _clear_sums(lane)
+    for k in range(ax.shape[0]):
+        axk = ax[k]
+        ayk = ay[k]
+        azk = az[k]
+        row = k * BLOCK
+        cached = 4 * row
+        for j in range(BLOCK):
+            dx = state[_LX + j] - axk
+            dy = state[_LY + j] - ayk
+            dz = state[_LZ + j] - azk
+            d = np.sqrt(dx * dx + dy * dy + dz * dz)
+            inv_d = 1.0 / d
+            r = lane_ranges[row + j]
+            use = r == r
+            e = d - r if use else 0.0
+            ux = dx * inv_d if use else 0.0
+            uy = dy * inv_d if use else 0.0
+            uz = dz * inv_d if use else 0.0
+            cache[cached + CACHE_E * BLOCK + j] = e
+            cache[cached + CACHE_UX * BLOCK + j] = ux
+            cache[cached + CACHE_UY * BLOCK + j] = uy
+            cache[cached + CACHE_UZ * BLOCK + j] = uz
+            _add_to_sums(lane, j, e, ux, uy, uz, use)
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
+def _score_lanes(lane, cache, lane_ranges, n_anchors):
+    """Per lane, from the sums: the usable anchor with the largest ``t_k²`` (``_SWORST``, −1 if none) and
+    that ``t²`` (``_SBEST``); also det A (``_SDET``).
+
+    The cofactors of A, then per anchor its leverage and ``t_k²`` (one division per anchor,
+    the residuals and unit vectors read back from ``cache``); the operations per lane are those
+    of a scalar loop over its anchors in index order (a masked anchor added +0.0 to the sums),
+    so the scores do not depend on the lanes.
+    """
     for j in range(BLOCK):
         a00 = lane[_SA00 + j]
         a01 = lane[_SA01 + j]
@@ -188,15 +236,16 @@ def _score_lanes(lane, cache, lane_ranges, n_anchors):
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
 def _score_and_step_kernel(ax, ay, az, ranges, answers, low, high, has_bounds, max_iterations, xtol, gtol, min_usable,
-                           with_scores, thresholds, worst, score, usable, drop, positions, converged, iterations, costs,
-                           unlocalizable, running):
+                           with_step, thresholds, f_scale, worst, score, usable, drop, inside, positions, converged,
+                           iterations, costs, unlocalizable, running):
     """Scores at the answers and the first least-squares iteration from them, ``BLOCK`` problems per pass.
 
     Each block of problems is loaded into the lanes as the LM lane kernel loads them
     (``_load_lane``, the answers as starts) and goes through that kernel's phases twice: its
     start evaluation, which also keeps the residuals and unit vectors for the scores
-    (``_score_lanes``, skipped unless ``with_scores``; ``drop``: the score exceeds
-    ``thresholds[usable count]``), and its first iteration. Each problem's
+    (``_score_lanes``; ``drop``: the score exceeds ``thresholds[usable count]``; ``inside``: every
+    usable residual is within ``f_scale`` [m] at a finite answer off the box's walls), and (``with_step``) its first
+    iteration. Each problem's
     lane state after them is what the lane kernel's is after the same two passes, bit for bit
     (same functions, same arithmetic): where that stopped the solve it is the lane kernel's
     answer (``running`` False); elsewhere the caller re-solves from the answer. Problems with
@@ -218,7 +267,14 @@ def _score_and_step_kernel(ax, ay, az, ranges, answers, low, high, has_bounds, m
             for j in range(BLOCK):
                 i = first + j
                 solved[j] = i < stop and usable_count(ranges, i) >= min_usable
-                if solved[j]:
+                if not with_step:
+                    # Scores only: the answer and the ranges.
+                    state[_LX + j] = answers[i, 0] if i < stop else 0.0
+                    state[_LY + j] = answers[i, 1] if i < stop else 0.0
+                    state[_LZ + j] = answers[i, 2] if i < stop else 0.0
+                    for k in range(n_anchors):
+                        lane_ranges[k * BLOCK + j] = ranges[i, k] if i < stop else np.nan
+                elif solved[j]:
                     _load_lane(state, lane_ranges, j, i, ranges, answers, ax, ay, az, lo0, lo1, lo2, hi0, hi1, hi2,
                                anchor_extent, initial_radius)
                 else:
@@ -234,31 +290,35 @@ def _score_and_step_kernel(ax, ay, az, ranges, answers, low, high, has_bounds, m
                     state[_LUSABLE + j] = 0.0
                     for k in range(n_anchors):
                         lane_ranges[k * BLOCK + j] = ranges[i, k] if i < stop else np.nan
-            _lm_step_phase(state, lo0, lo1, lo2, hi0, hi1, hi2, has_bounds, xtol, gtol)
-            _lm_evaluate_phase(state, lane_ranges, ax, ay, az, True, cache)
-            if with_scores:
-                _score_lanes(lane, cache, lane_ranges, n_anchors)
-            _lm_update_phase(state, limit)
-            _lm_step_phase(state, lo0, lo1, lo2, hi0, hi1, hi2, has_bounds, xtol, gtol)
-            _lm_evaluate_phase(state, lane_ranges, ax, ay, az, False, cache)
-            _lm_update_phase(state, limit)
+            if with_step:
+                _lm_step_phase(state, lo0, lo1, lo2, hi0, hi1, hi2, has_bounds, xtol, gtol)
+                _lm_evaluate_phase(state, lane_ranges, ax, ay, az, True, cache)
+                _sums_from_cache(lane, cache, lane_ranges, n_anchors)
+            else:
+                _sums_at_points(state, lane, lane_ranges, ax, ay, az, cache)
+            _score_lanes(lane, cache, lane_ranges, n_anchors)
+            if with_step:
+                _lm_update_phase(state, limit)
+                _lm_step_phase(state, lo0, lo1, lo2, hi0, hi1, hi2, has_bounds, xtol, gtol)
+                _lm_evaluate_phase(state, lane_ranges, ax, ay, az, False, cache)
+                _lm_update_phase(state, limit)
             for j in range(BLOCK):
                 i = first + j
                 if i >= stop:
                     break
-                if with_scores:
-                    count = int(lane[_SCOUNT + j])
-                    usable[i] = count
-                    scored = (
-                        count >= MIN_TO_REJECT
-                        and np.isfinite(answers[i, 0])
-                        and np.isfinite(answers[i, 1])
-                        and np.isfinite(answers[i, 2])
-                        and lane[_SDET + j] > 0.0
-                    )
-                    worst[i] = int(lane[_SWORST + j]) if scored else -1
-                    score[i] = np.sqrt(lane[_SBEST + j]) if scored else 0.0
-                    drop[i] = scored and score[i] > thresholds[count]
+                count = int(lane[_SCOUNT + j])
+                usable[i] = count
+                finite = np.isfinite(answers[i, 0]) and np.isfinite(answers[i, 1]) and np.isfinite(answers[i, 2])
+                scored = count >= MIN_TO_REJECT and finite and lane[_SDET + j] > 0.0
+                worst[i] = int(lane[_SWORST + j]) if scored else -1
+                score[i] = np.sqrt(lane[_SBEST + j]) if scored else 0.0
+                drop[i] = scored and score[i] > thresholds[count]
+                # Off the box's walls too: a solve stopped on a wall has often only stalled there (its
+                # projected steps shrink its trust radius), and a fresh solve from it gets further.
+                interior = (lo0 < answers[i, 0] < hi0) and (lo1 < answers[i, 1] < hi1) and (lo2 < answers[i, 2] < hi2)
+                inside[i] = solved[j] and finite and interior and lane[_SLARGEST + j] <= f_scale * f_scale
+                if not with_step:
+                    continue
                 if solved[j]:
                     _store_lane(state, j, i, positions, converged, iterations, costs)
                     running[i] = state[_LSTATUS + j] == RUNNING
@@ -294,6 +354,8 @@ class FirstStep(NamedTuple):
     """(M,) bool: problems whose solve had not stopped (the lane kernel's answer needs more iterations)."""
     drop: np.ndarray
     """(M,) bool: a score was computed and exceeds the threshold for the problem's usable-anchor count."""
+    inside: np.ndarray
+    """(M,) bool: the answer is finite, off the box's walls, and every usable residual there is within ``f_scale`` [m]."""
 
 
 def score_and_step(
@@ -305,8 +367,9 @@ def score_and_step(
     max_iterations: int = MAX_ITERATIONS,
     xtol: float = XTOL,
     gtol: float = GTOL,
-    with_scores: bool = True,
+    with_step: bool = True,
     thresholds: np.ndarray | None = None,
+    f_scale: float = F_SCALE,
 ) -> FirstStep:
     """Scores at the answers, and plain least squares from them up to its first iteration, in one pass.
 
@@ -320,10 +383,13 @@ def score_and_step(
     bounds : (2, 3) array [m], optional
     max_iterations, xtol, gtol
         As ``levenberg_marquardt``.
-    with_scores : bool
-        Compute the scores (else ``scores`` and ``drop`` hold uninitialised arrays).
+    with_step : bool
+        Also take the least-squares solve's start evaluation and first iteration (else
+        ``result`` and ``running`` hold uninitialised arrays).
     thresholds : (K + 1,) array [-], optional
         Largest |t| kept, by usable-anchor count (default: none is dropped).
+    f_scale : float
+        Residual bound [m] of ``inside``.
 
     Returns
     -------
@@ -338,6 +404,7 @@ def score_and_step(
                           np.zeros(n_problems, dtype=np.bool_))
     running = np.empty(n_problems, dtype=np.bool_)
     drop = np.empty(n_problems, dtype=np.bool_)
+    inside = np.empty(n_problems, dtype=np.bool_)
     limits = np.full(ranges.shape[1] + 1, np.inf) if thresholds is None else np.ascontiguousarray(thresholds, dtype=float)
     box = bounds if bounds is not None else np.zeros((2, 3))
     _score_and_step_kernel(
@@ -353,14 +420,16 @@ def score_and_step(
         float(xtol),
         float(gtol),
         required_anchors(bounds),
-        with_scores,
+        with_step,
         limits,
+        float(f_scale),
         *scores,
         drop,
+        inside,
         *_fields(result),
         running,
     )
-    return FirstStep(scores, result, running, drop)
+    return FirstStep(scores, result, running, drop, inside)
 
 
 def score_residuals(anchors: np.ndarray, ranges: np.ndarray, positions: np.ndarray) -> Scores:
@@ -378,7 +447,7 @@ def score_residuals(anchors: np.ndarray, ranges: np.ndarray, positions: np.ndarr
     -------
     Scores
     """
-    return score_and_step(anchors, ranges, positions).scores
+    return score_and_step(anchors, ranges, positions, with_step=False).scores
 
 
 class RejectOptions(LevenbergMarquardtOptions):
@@ -455,27 +524,42 @@ def levenberg_marquardt_reject(
 
         counts = np.arange(n_anchors + 1)
         limit = student_t.isf(significance / (2.0 * np.maximum(counts, 1)), np.maximum(counts - 4, 1))
-    # Residuals are scored at a Huber answer: a least-squares answer is pulled towards a gross
-    # outlier, which spreads its error over the other anchors and hides it.
-    robust = solve_checked(anchors, flat, start, box, **huber)
-    positions = robust.positions
-    iterations = robust.iterations
-    # The answer is least squares on the anchors kept, from the (last) Huber answer: for every
-    # problem, also where all residuals there are within C (a least-squares stationary point
-    # too): from there the least-squares solve still moves it by up to ~1e-7 m (the Huber solve
-    # stops once its predicted decrease is within the cost's rounding noise, NOISE_FACTOR, so
-    # up to ~1e-7 m short of the minimum; the least-squares solve takes one more step), and by
-    # decimetres where the Huber solve stopped at a wall of the box (its trust radius shrunk
-    # there; the least-squares solve starts with a fresh one). Nearly every such solve stops
-    # after one iteration, so it is begun in the scoring pass (``score_and_step``: one start
-    # evaluation serves the scores and the solve) and only the few still running are solved on.
-    steps = {"max_iterations": max_iterations, "xtol": xtol, "gtol": gtol, "thresholds": limit}
-    first = score_and_step(anchors, flat, positions, box, with_scores=n_anchors > MIN_USABLE_3D, **steps)
-    final, running = first.result, first.running
+    # Residuals are scored at a robust answer: a least-squares answer is pulled towards a gross
+    # outlier, which spreads its error over the other anchors and hides it. But where every
+    # residual at the least-squares answer is within C, the Huber objective equals the
+    # least-squares one around it (same value, gradient and Hessian), so that answer is a
+    # Huber minimum too and the Huber solve is needed only for the other problems (1–3 % of
+    # clean ones): one least-squares solve of all, one scoring pass, the Huber solves of the few.
+    first = solve_checked(anchors, flat, start, box, **plain)
+    steps = {"max_iterations": max_iterations, "xtol": xtol, "gtol": gtol, "thresholds": limit, "f_scale": f_scale}
+    look = score_and_step(anchors, flat, first.positions, box, with_step=False, **steps)
+    final = first
+    positions = first.positions.copy()
+    # Iterations of every solve of a problem whose answer is not the first solve's.
+    iterations = first.iterations.copy()
+    running = np.zeros(flat.shape[0], dtype=np.bool_)
+    scores, drop = look.scores, look.drop
+    suspect = np.flatnonzero(~(look.inside & first.converged))
+    if suspect.size:
+        # The Huber answer, and least squares on all anchors from it (begun in the scoring pass,
+        # ``score_and_step``: one start evaluation serves the scores and the solve; the few
+        # still running after one iteration are solved on at the end). Every one of them: also
+        # where all residuals at the Huber answer are within C, the least-squares solve from
+        # there moves it by up to ~1e-7 m (the Huber solve stops once its predicted decrease is
+        # within the cost's rounding noise), by decimetres where it stopped at a wall of the box.
+        with _threads_for(suspect.size):
+            robust = solve_checked(anchors, flat[suspect], start[suspect], box, **huber)
+            step = score_and_step(anchors, flat[suspect], robust.positions, box, **steps)
+        positions[suspect] = robust.positions
+        iterations[suspect] += robust.iterations
+        for field, value in zip(_fields(final), _fields(step.result)):
+            field[suspect] = value
+        running[suspect] = step.running
+        scores.worst[suspect] = step.scores.worst
+        drop[suspect] = step.drop
     # The problems that drop an anchor (those of the first round; later rounds' are among them),
     # their ranges with the dropped anchors NaN, and where the current round's ones are in there.
     changed = masked = where = None
-    scores, drop = first.scores, first.drop
     # No round with K = 4 (a drop needs MIN_TO_REJECT usable anchors): no scores either.
     for _ in range(n_anchors - MIN_USABLE_3D):
         if not drop.any():
@@ -502,16 +586,13 @@ def levenberg_marquardt_reject(
         running[rows] = step.running
         scores, drop = step.scores, step.drop
     if multistart:
-        # The mirror restart needs the whole solve: one of all problems on their original
-        # ranges and one of those that dropped an anchor on what they kept, whose answers
-        # replace the first's (every problem's solve is independent of the others).
-        final = solve_checked(anchors, flat, positions, box, **plain)
+        # The mirror restart needs the whole least-squares solve: of the suspects and of those
+        # that dropped an anchor (on what they kept), from their robust answers.
+        running[:] = False
+        running[suspect] = True
         if changed is not None:
-            with _threads_for(changed.size):
-                kept = solve_checked(anchors, masked, positions[changed], box, **plain)
-            for field, value in zip(_fields(final), _fields(kept)):
-                field[changed] = value
-    elif running.any():
+            running[changed] = True
+    if running.any():
         rest = np.flatnonzero(running)
         kept_ranges = flat[rest]
         if changed is not None:
@@ -523,7 +604,8 @@ def levenberg_marquardt_reject(
             solved = solve_checked(anchors, kept_ranges, positions[rest], box, **plain)
         for field, value in zip(_fields(final), _fields(solved)):
             field[rest] = value
-    final.iterations[...] += iterations
+    replaced = suspect if changed is None else np.union1d(suspect, changed)
+    final.iterations[replaced] += iterations[replaced]
     return final
 
 
