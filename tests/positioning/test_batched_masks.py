@@ -56,11 +56,16 @@ def test_usable_patterns_are_the_distinct_rows(n_anchors, rng):
 
 
 def reject_per_pattern(anchors: np.ndarray, ranges: np.ndarray, bounds: np.ndarray):
-    """The rejection rounds with each usable-anchor pattern solved on its own, masked anchors deleted."""
+    """The rejection rounds with each usable-anchor pattern solved on its own, masked anchors deleted.
+
+    Least squares first; where its answer is converged, off the box's walls and has every residual
+    within C (0.2 m) it is the robust answer, elsewhere the Huber solve's; then the rounds."""
     n_problems, n_anchors = ranges.shape
     keep = np.ones((n_problems, n_anchors), dtype=bool)
     positions = np.empty((n_problems, 3))
     iterations = np.zeros(n_problems, dtype=np.int64)
+    first = {name: np.empty(n_problems, dtype=dtype) for name, dtype in
+             (("converged", bool), ("iterations", np.int64), ("cost", float))}
 
     def groups(rows):
         patterns, which = usable_patterns(keep[rows])
@@ -75,8 +80,21 @@ def reject_per_pattern(anchors: np.ndarray, ranges: np.ndarray, bounds: np.ndarr
             positions[members] = result.positions
             iterations[members] += result.iterations
 
-    active = np.arange(n_problems)
-    huber(active)
+    everything = np.arange(n_problems)
+    for members, pattern in groups(everything):
+        result = locate(anchors[pattern], ranges[np.ix_(members, pattern)], "levenberg-marquardt", bounds=bounds,
+                        full_output=True)
+        positions[members] = result.positions
+        iterations[members] = result.iterations
+        for name in first:
+            first[name][members] = getattr(result, name)
+    plain = positions.copy()
+    residuals = np.abs(np.linalg.norm(plain[:, None, :] - anchors, axis=2) - ranges)
+    off_walls = np.all((plain > bounds[0]) & (plain < bounds[1]), axis=1)
+    fast = first["converged"] & off_walls & np.all(np.nan_to_num(residuals) <= 0.2, axis=1)
+    huber(everything[~fast])
+    active = everything
+    replaced = ~fast
     for _ in range(n_anchors - 4):
         worst = np.full(n_problems, -1)
         score = np.zeros(n_problems)
@@ -88,11 +106,11 @@ def reject_per_pattern(anchors: np.ndarray, ranges: np.ndarray, bounds: np.ndarr
         if active.size == 0:
             break
         keep[active, worst[active]] = False
+        replaced[active] = True
         huber(active)
-    final = {name: np.empty(n_problems, dtype=dtype) for name, dtype in
-             (("converged", bool), ("iterations", np.int64), ("cost", float))}
-    answers = np.empty((n_problems, 3))
-    for members, pattern in groups(np.arange(n_problems)):
+    final = {name: value.copy() for name, value in first.items()}
+    answers = plain.copy()
+    for members, pattern in groups(everything[replaced]):
         result = locate(anchors[pattern], ranges[np.ix_(members, pattern)], "levenberg-marquardt",
                         positions[members], bounds=bounds, full_output=True)
         answers[members] = result.positions

@@ -18,7 +18,7 @@ from anchorplan.positioning._least_squares import levenberg_marquardt
 from anchorplan.positioning._lm_evaluate import _log1p_lanes
 from anchorplan.positioning._lm_layout import _LPRODUCT, _LSIZE
 from anchorplan.positioning._lsq_common import BLOCK
-from anchorplan.positioning._reject import score_and_step, score_residuals
+from anchorplan.positioning._score_pass import score_and_step, score_residuals
 
 F_SCALE = 0.2
 
