@@ -224,14 +224,23 @@ def compare_with_baseline(baseline_locate, anchors, ranges, repeats: int) -> Non
 
 
 def compare_robust(anchors, ranges, repeats: int) -> None:
-    """Robust variants' throughput as a fraction of plain LM's (same problems, alternating runs)."""
+    """Robust variants' throughput as a fraction of plain LM's (same problems, alternating runs).
+
+    Wall clock (what the ratio is), and process CPU seconds beside it (steadier on a shared machine)."""
     plain = lambda: locate(anchors, ranges, "levenberg-marquardt")  # noqa: E731
     for name, options in ROBUST:
         locate(anchors, ranges[:64], name, **options)  # compile
-        robust_time, plain_time = alternate_times(lambda: locate(anchors, ranges, name, **options), plain, repeats)
+        best = {"robust": [np.inf, np.inf], "plain": [np.inf, np.inf]}
+        for _ in range(repeats):
+            for key, function in (("robust", lambda: locate(anchors, ranges, name, **options)), ("plain", plain)):
+                cpu, wall = time.process_time(), time.perf_counter()
+                function()
+                best[key][0] = min(best[key][0], time.perf_counter() - wall)
+                best[key][1] = min(best[key][1], time.process_time() - cpu)
+        (robust_time, robust_cpu), (plain_time, plain_cpu) = best["robust"], best["plain"]
         label = name + "".join(f" {k}={v}" for k, v in options.items())
         print(f"  {label:<44} {len(ranges) / robust_time:>11,.0f} solves/s = {plain_time / robust_time:6.1%}"
-              f" of plain LM ({len(ranges) / plain_time:,.0f})")
+              f" of plain LM ({len(ranges) / plain_time:,.0f}); process CPU {plain_cpu / robust_cpu:6.1%}")
 
 
 def main() -> None:
