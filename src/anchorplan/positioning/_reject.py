@@ -1,38 +1,51 @@
 """Levenberg–Marquardt with residual-based outlier rejection, compiled and batched.
 
-After a Huber solve (``_robust``; a least-squares answer would be pulled towards the outlier and
-hide it), each problem's anchors are scored by their externally studentized residual at
-the answer: with ``e_k`` the residual [m], ``u_k = (p − a_k)/d_k`` the Jacobian row,
-``h_k = u_kᵀ (Σ_j u_j u_jᵀ)⁻¹ u_k`` its leverage, ``n`` usable anchors and ``S = Σ e_j²``,
+Each problem's anchors are scored by their externally studentized residual at a robust answer
+(a least-squares answer pulled towards a gross outlier hides it): with ``e_k`` the residual
+[m], ``u_k = (p − a_k)/d_k`` the Jacobian row, ``h_k = u_kᵀ (Σ_j u_j u_jᵀ)⁻¹ u_k`` its leverage,
+``n`` usable anchors and ``S = Σ e_j²``,
 
     s_(k)² = (S − e_k² / (1 − h_k)) / (n − 4),     t_k = e_k / (s_(k) √(1 − h_k))   [-]
 
 (the scatter estimated without anchor k; unlike the internally studentized residual, bounded
-by √(n − 3), it grows without limit for a gross outlier). Where the largest |t_k| exceeds the
-threshold and at least ``MIN_TO_REJECT`` anchors are usable, that anchor is masked (its range
-set to NaN) and the problem re-solved (Huber, from the linear start without it); rounds repeat
-until no problem drops an anchor; the answer is least squares on the anchors kept, from the
-Huber answer. Each round is one
-compiled scoring pass (``score_residuals``, problems in SIMD lanes) and one batched solve of
-the problems that dropped one, from their linear starts without it (one parallel pass for all
-their mask patterns); a Python loop per round, at most ``K − 4`` rounds, never one per problem.
+by √(n − 3), it grows without limit for a gross outlier). The robust answer is the Huber
+minimum (``_robust``, C = f_scale). Where every residual at the least-squares answer is within
+C (and that answer is off the box's walls), the Huber objective equals the least-squares one
+around it, so that answer *is* a Huber minimum and is scored as it is; the Huber solve (from
+the linear start) runs only on the other problems, ~1 % of clean ones. Where the largest |t_k|
+exceeds the threshold and at least ``MIN_TO_REJECT`` anchors are usable, that anchor is masked
+(its range set to NaN) and the problem re-solved (Huber, from the linear start without it);
+rounds repeat until no problem drops an anchor; the answer is least squares on the anchors
+kept, from the Huber answer (the least-squares answer itself where no Huber solve was needed).
+Each round is one compiled scoring pass (``score_and_step``, problems in SIMD lanes, which also
+takes the least-squares solve's first iteration, where nearly all of them stop) and one batched
+solve of the problems that dropped one, from their linear starts without it (one parallel pass
+for all their mask patterns); a Python loop per round, at most ``K − 4`` rounds, never one per
+problem.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import Annotated, NamedTuple
+from typing import Annotated
 
 import numba
 import numpy as np
-from numba import njit, prange
 from pydantic import Field, Strict
 
-from anchorplan.positioning._lsq_common import BLOCK, CHUNK, GTOL, MAX_ITERATIONS, XTOL
+from anchorplan.positioning._lsq_common import CHUNK, GTOL, MAX_ITERATIONS, XTOL
 from anchorplan.positioning._mask import MIN_USABLE_3D
 from anchorplan.positioning._result import LocateResult
 from anchorplan.positioning._robust import F_SCALE, LevenbergMarquardtOptions, solve_checked
+from anchorplan.positioning._score_pass import (  # noqa: F401 (the scores and their constants: this module's interface too)
+    LEVERAGE_CEILING,
+    MIN_TO_REJECT,
+    Scores,
+    _fields,
+    score_and_step,
+    score_residuals,
+)
 from anchorplan.positioning._start import initial_positions
 from anchorplan.positioning._validate import as_flat_problems
 
@@ -45,10 +58,6 @@ The threshold is then the Bonferroni critical value of the largest of n studenti
 freedom (|t| > 4 has probability ≈ 0.03 per anchor at 3 degrees of freedom, so a fixed 4 drops a
 good anchor from one problem in five); a gross outlier (metres against centimetres of scatter)
 scores in the tens or hundreds."""
-MIN_TO_REJECT = MIN_USABLE_3D + 1
-"""Usable anchors a problem needs for one to be dropped (the solve keeps ≥ 4; ``s_(k)`` needs n > 4)."""
-LEVERAGE_CEILING = 1.0 - 1e-9
-"""Anchors with leverage at or above this are not scored (their residual is forced to ~0)."""
 SERIAL_BELOW = 4 * CHUNK
 """Problems below which a round's passes run on the calling thread only [-].
 
@@ -70,189 +79,6 @@ def _threads_for(n_problems: int) -> Iterator[None]:
         yield
     finally:
         numba.set_num_threads(threads)
-
-
-# Lane state of ``_score_kernel``: per-lane fields at fixed offsets (× BLOCK), and per anchor and
-# lane the residual and unit vector (``cache[(4k + field)·BLOCK + j]``, fields ``_SE`` … ``_SUZ``).
-_SX, _SY, _SZ, _STOTAL, _SA00, _SA01, _SA02, _SA11, _SA12, _SA22 = (f * BLOCK for f in range(10))
-_SC00, _SC01, _SC02, _SC11, _SC12, _SC22, _SDET, _SINVDET, _SDOF, _SCOUNT, _SBEST, _SWORST = (
-    f * BLOCK for f in range(10, 22)
-)
-_SFIELDS = 22 * BLOCK
-_SE, _SUX, _SUY, _SUZ = range(4)
-
-
-@njit(parallel=True, cache=True, error_model="numpy")
-def _score_kernel(ax, ay, az, ranges, positions, worst, score, usable):
-    """Per problem: the usable anchor with the largest |t_k|, that value (−1, 0 where none is scored)
-    and the usable-anchor count.
-
-    ``BLOCK`` problems at a time, one per lane, anchors outside (as the LM lane kernel): the first
-    pass stores each residual and unit vector, the second reuses them for the leverages and
-    compares ``t_k²`` (one division per anchor). The operations per problem are those of a
-    scalar loop over its anchors in index order (a masked anchor adds +0.0 to the sums), so the
-    scores do not depend on the lanes.
-    """
-    n_problems = ranges.shape[0]
-    n_anchors = ranges.shape[1]
-    n_chunks = (n_problems + CHUNK - 1) // CHUNK
-    for chunk in prange(n_chunks):
-        lane = np.zeros(_SFIELDS)
-        lane_ranges = np.empty(n_anchors * BLOCK)
-        cache = np.zeros(4 * n_anchors * BLOCK)
-        stop = min(n_problems, (chunk + 1) * CHUNK)
-        for first in range(chunk * CHUNK, stop, BLOCK):
-            for j in range(BLOCK):
-                i = first + j
-                inside = i < stop
-                lane[_SX + j] = positions[i, 0] if inside else 0.0
-                lane[_SY + j] = positions[i, 1] if inside else 0.0
-                lane[_SZ + j] = positions[i, 2] if inside else 0.0
-                for k in range(n_anchors):
-                    lane_ranges[k * BLOCK + j] = ranges[i, k] if inside else np.nan
-                lane[_STOTAL + j] = 0.0
-                lane[_SA00 + j] = 0.0
-                lane[_SA01 + j] = 0.0
-                lane[_SA02 + j] = 0.0
-                lane[_SA11 + j] = 0.0
-                lane[_SA12 + j] = 0.0
-                lane[_SA22 + j] = 0.0
-                lane[_SCOUNT + j] = 0.0
-                lane[_SBEST + j] = 0.0
-                lane[_SWORST + j] = -1.0
-            for k in range(n_anchors):
-                axk = ax[k]
-                ayk = ay[k]
-                azk = az[k]
-                row = k * BLOCK
-                cached = 4 * k * BLOCK
-                for j in range(BLOCK):
-                    r = lane_ranges[row + j]
-                    use = r == r
-                    dx = lane[_SX + j] - axk
-                    dy = lane[_SY + j] - ayk
-                    dz = lane[_SZ + j] - azk
-                    d = np.sqrt(dx * dx + dy * dy + dz * dz)
-                    inv_d = 1.0 / d
-                    e = d - r
-                    e = e if use else 0.0
-                    ux = dx * inv_d if use else 0.0
-                    uy = dy * inv_d if use else 0.0
-                    uz = dz * inv_d if use else 0.0
-                    cache[cached + _SE * BLOCK + j] = e
-                    cache[cached + _SUX * BLOCK + j] = ux
-                    cache[cached + _SUY * BLOCK + j] = uy
-                    cache[cached + _SUZ * BLOCK + j] = uz
-                    lane[_STOTAL + j] += e * e
-                    lane[_SA00 + j] += ux * ux
-                    lane[_SA01 + j] += ux * uy
-                    lane[_SA02 + j] += ux * uz
-                    lane[_SA11 + j] += uy * uy
-                    lane[_SA12 + j] += uy * uz
-                    lane[_SA22 + j] += uz * uz
-                    lane[_SCOUNT + j] += 1.0 if use else 0.0
-            for j in range(BLOCK):
-                a00 = lane[_SA00 + j]
-                a01 = lane[_SA01 + j]
-                a02 = lane[_SA02 + j]
-                a11 = lane[_SA11 + j]
-                a12 = lane[_SA12 + j]
-                a22 = lane[_SA22 + j]
-                c00 = a11 * a22 - a12 * a12
-                c01 = a02 * a12 - a01 * a22
-                c02 = a01 * a12 - a02 * a11
-                lane[_SC00 + j] = c00
-                lane[_SC01 + j] = c01
-                lane[_SC02 + j] = c02
-                lane[_SC11 + j] = a00 * a22 - a02 * a02
-                lane[_SC12 + j] = a01 * a02 - a00 * a12
-                lane[_SC22 + j] = a00 * a11 - a01 * a01
-                lane[_SDET + j] = a00 * c00 + a01 * c01 + a02 * c02
-                lane[_SINVDET + j] = 1.0 / lane[_SDET + j]
-                lane[_SDOF + j] = lane[_SCOUNT + j] - 4.0
-            for k in range(n_anchors):
-                row = k * BLOCK
-                cached = 4 * k * BLOCK
-                for j in range(BLOCK):
-                    use = lane_ranges[row + j] == lane_ranges[row + j]
-                    e = cache[cached + _SE * BLOCK + j]
-                    ux = cache[cached + _SUX * BLOCK + j]
-                    uy = cache[cached + _SUY * BLOCK + j]
-                    uz = cache[cached + _SUZ * BLOCK + j]
-                    c00 = lane[_SC00 + j]
-                    c01 = lane[_SC01 + j]
-                    c02 = lane[_SC02 + j]
-                    c11 = lane[_SC11 + j]
-                    c12 = lane[_SC12 + j]
-                    c22 = lane[_SC22 + j]
-                    leverage = (
-                        ux * (c00 * ux + c01 * uy + c02 * uz)
-                        + uy * (c01 * ux + c11 * uy + c12 * uz)
-                        + uz * (c02 * ux + c12 * uy + c22 * uz)
-                    ) * lane[_SINVDET + j]
-                    # t² = e² / (s_(k)² (1 − h)) = (n − 4) e² / (S (1 − h) − e²): one division, no
-                    # square root per anchor (the largest t² is rooted once, below).
-                    squared = e * e
-                    left = lane[_STOTAL + j] * (1.0 - leverage) - squared
-                    t2 = lane[_SDOF + j] * squared / left if left > 0.0 else (np.inf if e != 0.0 else 0.0)
-                    better = use & (leverage < LEVERAGE_CEILING) & (t2 > lane[_SBEST + j])
-                    lane[_SBEST + j] = t2 if better else lane[_SBEST + j]
-                    lane[_SWORST + j] = float(k) if better else lane[_SWORST + j]
-            for j in range(BLOCK):
-                i = first + j
-                if i >= stop:
-                    break
-                count = int(lane[_SCOUNT + j])
-                usable[i] = count
-                scored = (
-                    count >= MIN_TO_REJECT
-                    and np.isfinite(positions[i, 0])
-                    and np.isfinite(positions[i, 1])
-                    and np.isfinite(positions[i, 2])
-                    and lane[_SDET + j] > 0.0
-                )
-                worst[i] = int(lane[_SWORST + j]) if scored else -1
-                score[i] = np.sqrt(lane[_SBEST + j]) if scored else 0.0
-
-
-class Scores(NamedTuple):
-    """What ``score_residuals`` finds at each problem's answer."""
-
-    worst: np.ndarray
-    """(M,) int64: anchor with the largest externally studentized residual; −1 where fewer than
-    ``MIN_TO_REJECT`` anchors are usable, the position is not finite or the geometry is singular."""
-    score: np.ndarray
-    """(M,) float64 [-]: its |t_k| (0 where ``worst`` is −1; +inf where the other anchors fit exactly)."""
-    usable: np.ndarray
-    """(M,) int64: usable (non-NaN) ranges."""
-
-
-def score_residuals(anchors: np.ndarray, ranges: np.ndarray, positions: np.ndarray) -> Scores:
-    """Each problem's anchor with the largest externally studentized residual, and its usable-anchor count.
-
-    Parameters
-    ----------
-    anchors : (K, 3) array [m]
-    ranges : (M, K) array [m]
-        NaN masks an anchor.
-    positions : (M, 3) array [m]
-        The answers to score the residuals at.
-
-    Returns
-    -------
-    Scores
-    """
-    n_problems = ranges.shape[0]
-    scores = Scores(np.empty(n_problems, dtype=np.int64), np.empty(n_problems), np.empty(n_problems, dtype=np.int64))
-    _score_kernel(
-        np.ascontiguousarray(anchors[:, 0]),
-        np.ascontiguousarray(anchors[:, 1]),
-        np.ascontiguousarray(anchors[:, 2]),
-        np.ascontiguousarray(ranges),
-        np.ascontiguousarray(positions),
-        *scores,
-    )
-    return scores
 
 
 class RejectOptions(LevenbergMarquardtOptions):
@@ -300,7 +126,8 @@ def levenberg_marquardt_reject(
     significance : float
         False-rejection probability per round [-] (0 < significance < 1) for the default threshold.
     f_scale : float
-        Soft margin C [m] of the Huber solves whose residuals are scored.
+        Soft margin C [m] of the Huber solves whose residuals are scored, and the residual bound
+        [m] below which the least-squares answer counts as a Huber minimum.
     max_iterations, xtol, gtol, multistart
         As ``levenberg_marquardt``, for every solve.
 
@@ -329,21 +156,44 @@ def levenberg_marquardt_reject(
 
         counts = np.arange(n_anchors + 1)
         limit = student_t.isf(significance / (2.0 * np.maximum(counts, 1)), np.maximum(counts - 4, 1))
-    # Residuals are scored at a Huber answer: a least-squares answer is pulled towards a gross
-    # outlier, which spreads its error over the other anchors and hides it.
-    robust = solve_checked(anchors, flat, start, box, **huber)
-    positions = robust.positions
-    iterations = robust.iterations
+    # Residuals are scored at a robust answer: a least-squares answer is pulled towards a gross
+    # outlier, which spreads its error over the other anchors and hides it. But where every
+    # residual at the least-squares answer is within C, the Huber objective equals the
+    # least-squares one around it (same value, gradient and Hessian), so that answer is a
+    # Huber minimum too and the Huber solve is needed only for the other problems (1–3 % of
+    # clean ones): one least-squares solve of all, one scoring pass, the Huber solves of the few.
+    first = solve_checked(anchors, flat, start, box, **plain)
+    steps = {"max_iterations": max_iterations, "xtol": xtol, "gtol": gtol, "thresholds": limit, "f_scale": f_scale}
+    look = score_and_step(anchors, flat, first.positions, box, with_step=False, **steps)
+    final = first
+    positions = first.positions.copy()
+    # Iterations of every solve of a problem whose answer is not the first solve's.
+    iterations = first.iterations.copy()
+    running = np.zeros(flat.shape[0], dtype=np.bool_)
+    scores, drop = look.scores, look.drop
+    suspect = np.flatnonzero(~(look.inside & first.converged))
+    if suspect.size:
+        # The Huber answer, and least squares on all anchors from it (begun in the scoring pass,
+        # ``score_and_step``: one start evaluation serves the scores and the solve; the few
+        # still running after one iteration are solved on at the end). Every one of them: also
+        # where all residuals at the Huber answer are within C, the least-squares solve from
+        # there moves it by up to ~1e-7 m (the Huber solve stops once its predicted decrease is
+        # within the cost's rounding noise), by decimetres where it stopped at a wall of the box.
+        with _threads_for(suspect.size):
+            robust = solve_checked(anchors, flat[suspect], start[suspect], box, **huber)
+            step = score_and_step(anchors, flat[suspect], robust.positions, box, **steps)
+        positions[suspect] = robust.positions
+        iterations[suspect] += robust.iterations
+        for field, value in zip(_fields(final), _fields(step.result)):
+            field[suspect] = value
+        running[suspect] = step.running
+        scores.worst[suspect] = step.scores.worst
+        drop[suspect] = step.drop
     # The problems that drop an anchor (those of the first round; later rounds' are among them),
     # their ranges with the dropped anchors NaN, and where the current round's ones are in there.
     changed = masked = where = None
-    subset = flat
-    answers = positions
-    # No round with K = 4 (a drop needs MIN_TO_REJECT usable anchors): no scoring pass either.
+    # No round with K = 4 (a drop needs MIN_TO_REJECT usable anchors).
     for _ in range(n_anchors - MIN_USABLE_3D):
-        with _threads_for(subset.shape[0]):
-            scores = score_residuals(anchors, subset, answers)
-        drop = (scores.worst >= 0) & (scores.score > limit[scores.usable])
         if not drop.any():
             break
         if changed is None:
@@ -354,31 +204,41 @@ def levenberg_marquardt_reject(
             where = where[drop]
         masked[where, scores.worst[drop]] = np.nan
         subset = masked[where]
+        rows = changed[where]
         with _threads_for(subset.shape[0]):
             # From the linear start without the dropped anchor (from the last answer, a dropped
             # outlier's pull lingers: 16 % of the planted 5 m outliers then end elsewhere, 2 % so).
             restart = initial_positions(anchors, subset, "linear", box)
             again = solve_checked(anchors, subset, restart, box, **huber)
-        answers = again.positions
-        positions[changed[where]] = answers
-        iterations[changed[where]] += again.iterations
-    # The answer: least squares on the anchors kept, from the robust answer. Every problem, also
-    # where the Huber answer has all residuals within C (a least-squares stationary point too):
-    # from there the least-squares solve still moves it by up to ~1e-7 m, and by decimetres
-    # where the Huber solve stopped at a wall of the box. One solve of all problems on their
-    # original ranges (no copy of them) and one of those that dropped an anchor on what they
-    # kept, whose answers replace the first's (every problem's solve is independent of the others).
-    final = solve_checked(anchors, flat, positions, box, **plain)
-    if changed is not None:
-        with _threads_for(changed.size):
-            kept = solve_checked(anchors, masked, positions[changed], box, **plain)
-        final.positions[changed] = kept.positions
-        final.converged[changed] = kept.converged
-        final.iterations[changed] = kept.iterations
-        final.cost[changed] = kept.cost
-        final.unlocalizable[changed] = kept.unlocalizable
-    return LocateResult(final.positions, final.converged, final.iterations + iterations, final.cost,
-                        final.unlocalizable)
+            step = score_and_step(anchors, subset, again.positions, box, **steps)
+        positions[rows] = again.positions
+        iterations[rows] += again.iterations
+        for field, value in zip(_fields(final), _fields(step.result)):
+            field[rows] = value
+        running[rows] = step.running
+        scores, drop = step.scores, step.drop
+    if multistart:
+        # The mirror restart needs the whole least-squares solve: of the suspects and of those
+        # that dropped an anchor (on what they kept), from their robust answers.
+        running[:] = False
+        running[suspect] = True
+        if changed is not None:
+            running[changed] = True
+    if running.any():
+        rest = np.flatnonzero(running)
+        kept_ranges = flat[rest]
+        if changed is not None:
+            # ``changed`` is sorted: where each of ``rest`` would be in it, and whether it is.
+            row = np.minimum(np.searchsorted(changed, rest), changed.size - 1)
+            dropped = changed[row] == rest
+            kept_ranges[dropped] = masked[row[dropped]]
+        with _threads_for(rest.size):
+            solved = solve_checked(anchors, kept_ranges, positions[rest], box, **plain)
+        for field, value in zip(_fields(final), _fields(solved)):
+            field[rest] = value
+    replaced = suspect if changed is None else np.union1d(suspect, changed)
+    final.iterations[replaced] += iterations[replaced]
+    return final
 
 
 levenberg_marquardt_reject.options_model = RejectOptions  # type: ignore[attr-defined]
