@@ -12,23 +12,10 @@ from anchorplan.frontends._comparison_figures import ComparisonFigure
 from anchorplan.frontends._heatmap_figures import HeatmapFigure, configuration_title, plan_drawing, scale_limits
 from anchorplan.frontends._png import Backdrop, save_png
 
-#: Two arrangements × N = 4..5 × two devices on a 3 × 3 × 2 tag grid, fixed seed.
-SMALL = {
-    "name": "backdrop-test",
-    "domain": {"size": [8.0, 6.0, 3.0]},
-    "tag_region": {"counts": [3, 3, 2]},
-    "arrangements": [{"strategy": "configuration-1"}, {"strategy": "configuration-2"}],
-    "anchors": {"minimum": 4, "maximum": 5},
-    "target": {"error_thresholds": [0.3]},
-    "devices": ["decawave-trek1000", "ubisense"],
-    "simulation": {"repeats": [5], "solvers": ["levenberg-marquardt"]},
-    "seed": 3,
-}
-
 
 @pytest.fixture(scope="module")
-def run():
-    return ap.design(ap.Scenario.model_validate(SMALL))
+def run(two_arrangement_run):
+    return two_arrangement_run
 
 
 def pixels(path):

@@ -12,20 +12,6 @@ import anchorplan as ap
 from anchorplan import analysis
 from anchorplan.frontends._heatmap_figures import HeatmapFigure, plan_drawing, plot_heatmap, write_heatmaps
 
-#: Two arrangements × N = 4..5 × two devices on a 3 × 3 × 2 tag grid.
-SMALL = {
-    "name": "heatmap-test",
-    "domain": {"size": [8.0, 6.0, 3.0]},
-    "tag_region": {"counts": [3, 3, 2]},
-    "arrangements": [{"strategy": "configuration-1"}, {"strategy": "configuration-2"}],
-    "anchors": {"minimum": 4, "maximum": 5},
-    "target": {"error_thresholds": [0.3]},
-    "devices": ["decawave-trek1000", "ubisense"],
-    "simulation": {"repeats": [5], "solvers": ["levenberg-marquardt"]},
-    "seed": 3,
-}
-
-
 def embedded_data(path):
     """The JSON block of a report.html."""
     block = re.search(r'<script type="application/json" id="report-data">(.*?)</script>',
@@ -34,8 +20,8 @@ def embedded_data(path):
 
 
 @pytest.fixture(scope="module")
-def run():
-    return ap.design(ap.Scenario.model_validate(SMALL))
+def run(two_arrangement_run):
+    return two_arrangement_run
 
 
 @pytest.fixture(scope="module")
