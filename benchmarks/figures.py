@@ -25,6 +25,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from case_study import baseline_checkout  # noqa: E402  (this folder is on sys.path when run as a script)
+
 ROOT = Path(__file__).resolve().parents[1]
 GROUPS = (("anchorplan.frontends.comparisons", "write_comparisons", {"figures": True}),
           ("anchorplan.frontends._heatmap_figures", "write_heatmaps", {"figures": True}),
@@ -86,13 +88,6 @@ def run_checkout(src: Path) -> dict[str, float]:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def baseline_checkout(ref: str, tmp: Path) -> Path:
-    """The ``src`` folder of commit ``ref``, exported with ``git archive``."""
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", ref, "src"], check=True, capture_output=True).stdout
-    subprocess.run(["tar", "-x", "-C", str(tmp)], input=archive, check=True)
-    return tmp / "src"
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=3, help="runs of each checkout; the best is printed (default 3)")
@@ -124,7 +119,7 @@ def main() -> None:
     print(f"CPU [s] per PNG and group, best of {args.repeats} (load {min(loads):.1f}-{max(loads):.1f}):")
     print(f"{'':<58}" + "".join(f"{name:>10}" for name in names) + ("     ratio" if len(names) == 2 else ""))
     keys = list(best["this"])
-    keys.sort(key=lambda key: (key.startswith("group"), 0))
+    keys.sort(key=lambda key: key.startswith("group"))  # the PNGs in the order drawn, then the groups
     for key in keys:
         values = [best[name].get(key, float("nan")) for name in names]
         ratio = f"{values[1] / values[0]:>10.2f}" if len(values) == 2 and values[0] > 0 else ""

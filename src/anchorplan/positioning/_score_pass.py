@@ -15,13 +15,8 @@ import numpy as np
 from numba import njit, prange
 
 from anchorplan.positioning._lm_evaluate import CACHE_E, CACHE_UX, CACHE_UY, CACHE_UZ, _lm_evaluate_phase
-from anchorplan.positioning._lm_lanes import (
-    _kernel_constants,
-    _lm_step_phase,
-    _lm_update_phase,
-    _load_lane,
-    _store_lane,
-)
+from anchorplan.positioning._lm_lane_io import _kernel_constants, _load_lane, _store_lane
+from anchorplan.positioning._lm_lanes import _lm_step_phase, _lm_update_phase
 from anchorplan.positioning._lm_layout import (
     _LEXTENT,
     _LFRESH,
