@@ -164,3 +164,63 @@ def test_a_writer_whose_imports_failed_leaves_the_tasks_to_the_command(tmp_path,
     target = tmp_path / "here.txt"
     assert not writer.run([functools.partial(_write, str(target), "here"), functools.partial(time.sleep, 0)])
     assert "No module named 'anchorplan.no_such_module'" in capfd.readouterr().err
+
+
+@pytest.mark.parametrize(("arguments", "expected"), [
+    (["design"], True),
+    (["design", "small-office", "--out", "x", "--seed", "3"], True),
+    (["design", "small-office", "--figures"], True),
+    (["design", "small-office", "--no-figures"], False),
+    (["design", "--help"], False),
+    (["validate", "paper-static-validation"], False),
+    (["devices"], False),
+    ([], False),
+])
+def test_the_first_look_at_the_command_line_starts_a_writer_only_for_a_design_run_with_figures(arguments, expected):
+    assert _warm_writer.draws_figures(arguments) is expected
+
+
+def test_the_figure_writers_load_neither_numba_nor_the_kernels():
+    # what the warm writer imports while the command imports and loads the kernels: numba's import
+    # (≈ 0.2 s) and the kernel modules would be spent twice
+    import subprocess
+    import sys
+
+    code = ("import importlib, sys\n"
+            "from anchorplan.frontends._warm_writer import DESIGN_WRITER_MODULES\n"
+            "for name in DESIGN_WRITER_MODULES: importlib.import_module(name)\n"
+            "import anchorplan.pipeline._strategies\n"  # the site plan's candidate places
+            "print(sorted(m for m in sys.modules if m == 'numba' or m.startswith(('anchorplan.positioning', "
+            "'anchorplan.ranging.', 'anchorplan.placement.'))))\n")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "[]"
+
+
+REFUSED_SCRIPT = """
+import sys
+from anchorplan.frontends import _warm_writer, cli
+marker, started = sys.argv[1], _warm_writer.WarmWriter.__init__
+def recorded(self, modules):
+    started(self, modules)
+    open(marker, "w").write(str(self.pid))
+_warm_writer.WarmWriter.__init__ = recorded
+sys.argv = ["anchorplan", "design", "small-office", "--no-such-option"]
+cli.main()
+"""
+
+
+@posix_only
+def test_a_writer_started_for_a_command_line_that_typer_refuses_is_stopped(tmp_path):
+    import subprocess
+    import sys
+
+    marker = tmp_path / "writer.pid"
+    script = tmp_path / "refused.py"
+    script.write_text(REFUSED_SCRIPT)
+    run = subprocess.run([sys.executable, str(script), str(marker)], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2
+    assert "No such option" in run.stderr and "Traceback" not in run.stderr
+    pid = int(marker.read_text())  # started before typer looked at the line
+    with pytest.raises(ProcessLookupError):  # stopped and reaped by the command before it ended
+        os.kill(pid, 0)

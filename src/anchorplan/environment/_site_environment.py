@@ -9,7 +9,6 @@ import shapely
 
 from anchorplan._errors import InputError
 from anchorplan.environment._base import Environment
-from anchorplan.environment._crossing import path_materials
 from anchorplan.environment._geometry import KernelArrays, WallSegment, kernel_arrays, wall_segments
 from anchorplan.environment._materials import Material
 from anchorplan.environment._places import blocked, ceiling_places, ceilings, kept_out, tag_points, unique_rows, wall_places
@@ -78,7 +77,11 @@ class SiteEnvironment(Environment):
         anchors = np.ascontiguousarray(np.atleast_2d(anchor_positions), float)
         tags = np.ascontiguousarray(np.atleast_2d(tag_positions), float)
         stands_in = np.array([m.device is not None for m in self.materials] or [False])[: len(self.materials)]
-        return path_materials(anchors, tags, *self._arrays.arguments(), len(self.materials), stands_in)
+        # the kernel's module imports numba: loaded where a site is simulated, not where a
+        # result holding a site is only read (a figure writer)
+        from anchorplan.environment import _crossing
+
+        return _crossing.path_materials(anchors, tags, *self._arrays.arguments(), len(self.materials), stands_in)
 
     def candidate_places(self):
         """Anchor places: wall faces, ceiling grid, explicit points; minus keep-out and blocked ones.

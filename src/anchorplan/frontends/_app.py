@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import contextlib
 import functools
-import gc
-from typing import Any, Callable, Iterator, TypeVar
+from typing import Any, Callable, TypeVar
 
 import typer
 from rich.console import Console
@@ -71,25 +69,3 @@ def reports_input_errors(function: F) -> F:
             raise report_interruption() from None
 
     return wrapper  # type: ignore[return-value]
-
-
-@contextlib.contextmanager
-def long_lived_imports() -> Iterator[None]:
-    """Import a command's heavy modules (pandas, numba, pydantic, …) without garbage collection.
-
-    Importing them creates ≈ 10⁵ objects that live as long as the process; the cyclic
-    collector, triggered every 700 allocations, scans them again and again (≈ 0.2 s of CPU
-    of a design run, three full collections among them) and frees nothing. Frozen afterwards
-    (:func:`gc.freeze`), they are left out of every later collection too. Only the first
-    time in a process: a freeze also keeps whatever garbage is pending, so a process that runs
-    many commands (a test session) does not pile it up.
-    """
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if gc.get_freeze_count() == 0:
-            gc.freeze()
-        if enabled:
-            gc.enable()

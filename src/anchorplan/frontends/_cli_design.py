@@ -13,8 +13,9 @@ from rich.markup import escape
 from rich.table import Column, Table
 
 from anchorplan._errors import RunError
-from anchorplan.frontends._app import app, console, long_lived_imports, report_interruption, reports_input_errors
-from anchorplan.frontends._warm_writer import warm_writer
+from anchorplan.frontends._app import app, console, report_interruption, reports_input_errors
+from anchorplan.frontends._imports import load_numba_registries, long_lived_imports
+from anchorplan.frontends._warm_writer import DESIGN_WRITER_MODULES, warm_writer
 
 DEFAULT_EXAMPLE = "paper-case-study"
 
@@ -97,17 +98,11 @@ def design(
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Address of a running Dask scheduler (tcp://host:8786) for --executor dask; without it, an embedded local cluster."),
 ) -> None:
     """Simulate every combination of a scenario and recommend the optimal one (paper eq. 3-4)."""
-    # with figures, a writer process forked now imports matplotlib on the core this process
-    # leaves idle while it imports and loads the numba kernels (frontends/_warm_writer.py)
-    with warm_writer(WRITER_MODULES) if figures else contextlib.nullcontext():
+    # with figures, a writer process imports matplotlib on the core this process leaves idle
+    # while it imports and loads the numba kernels (frontends/_warm_writer.py); cli.main forked
+    # it before the command line was parsed, or it is forked now
+    with warm_writer(DESIGN_WRITER_MODULES) if figures else contextlib.nullcontext():
         _design(scenario, out, seed, solver, figures, report, resume, executor, workers, scheduler)
-
-
-#: What a warm writer imports: everything the figure and comparison writers need (the command
-#: writes the report itself, beside them: results.side_by_side).
-WRITER_MODULES = ("anchorplan.frontends.results", "anchorplan.frontends.comparisons",
-                  "anchorplan.frontends._comparison_figures", "anchorplan.frontends.figures",
-                  "anchorplan.frontends._heatmap_figures")
 
 
 def _design(scenario: Optional[str], out: Optional[Path], seed: Optional[int], solver: Optional[list[str]],
@@ -118,6 +113,8 @@ def _design(scenario: Optional[str], out: Optional[Path], seed: Optional[int], s
         from anchorplan.frontends.results import write_results
         from anchorplan.models import load_scenario
         from anchorplan.pipeline import design as run_design
+
+        load_numba_registries()
 
     loaded = load_scenario(scenario or DEFAULT_EXAMPLE)
     if solver:

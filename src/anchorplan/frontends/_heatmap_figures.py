@@ -21,6 +21,7 @@ from anchorplan.analysis import heatmap_grid, heatmaps
 from anchorplan.analysis._heatmaps import COUNT_COLUMNS, HeatMap
 from anchorplan.frontends._png import DPI, TITLE_Y, Backdrop, save_png  # noqa: F401  (DPI: its historical home)
 from anchorplan.pipeline._result import DesignResult
+from anchorplan.pipeline._strategies import scenario_candidates
 
 #: Colour of a location where no tag height was localized (a black zone).
 FAILED_COLOUR = "black"
@@ -79,8 +80,6 @@ def site_drawing(environment: Any) -> PlanDrawing:
 def candidate_places(scenario: Any) -> tuple[np.ndarray, np.ndarray]:
     """Every candidate anchor place of a scenario (:func:`~anchorplan.pipeline._strategies.scenario_candidates`):
     positions (n, 3) [m] and the surface of each (a face, ``wall:<id>``, ``ceiling``, ``point``)."""
-    from anchorplan.pipeline._strategies import scenario_candidates
-
     candidates = scenario_candidates(scenario)
     return candidates.positions, candidates.planes
 

@@ -9,7 +9,7 @@ from typing import Sequence
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from anchorplan.pipeline._design import COPLANAR_TOLERANCE  # noqa: E402
+from anchorplan.pipeline._score import COPLANAR_TOLERANCE  # noqa: E402
 from anchorplan.pipeline._paper_configurations import (  # noqa: E402
     PAPER_DEVICES,
     PAPER_TABLE_THRESHOLD,

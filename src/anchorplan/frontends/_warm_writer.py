@@ -150,7 +150,7 @@ def _serve(requests: int, answers: int, modules: Sequence[str]) -> None:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, _stop_on_sigterm)
         _CURRENT[:] = []  # the parent's handle, copied by fork: not this process's to use
-        from anchorplan.frontends._app import long_lived_imports
+        from anchorplan.frontends._imports import long_lived_imports
 
         with long_lived_imports():
             for name in modules:
@@ -187,10 +187,23 @@ def _serve(requests: int, answers: int, modules: Sequence[str]) -> None:
 #: The warm writer of this process, if one was started (at most one).
 _CURRENT: list[WarmWriter] = []
 
+#: What the warm writer of a design run imports: everything the figure and comparison writers
+#: need (the command writes the report itself, beside them: results.side_by_side).
+DESIGN_WRITER_MODULES = ("anchorplan.frontends.results", "anchorplan.frontends.comparisons",
+                         "anchorplan.frontends._comparison_figures", "anchorplan.frontends.figures",
+                         "anchorplan.frontends._heatmap_figures")
+
 
 def take_warm_writer() -> WarmWriter | None:
     """The started warm writer, handed out once (then it is the caller's to run or stop)."""
     return _CURRENT.pop() if _CURRENT else None
+
+
+def stop_unused() -> None:
+    """Stop the warm writer if one was started and never handed out (a command that ended early)."""
+    unused = take_warm_writer()
+    if unused is not None:
+        unused.stop()
 
 
 def can_fork_writers() -> bool:
@@ -201,22 +214,46 @@ def can_fork_writers() -> bool:
             and not multiprocessing.current_process().daemon)
 
 
-@contextlib.contextmanager
-def warm_writer(modules: Sequence[str]) -> Iterator[None]:
-    """Start a warm writer importing ``modules`` for the block; stopped at its end if unused."""
-    if not can_fork_writers():
-        yield
+def _start(modules: Sequence[str]) -> None:
+    """Fork a warm writer importing ``modules``, unless one runs or none can (then nothing)."""
+    if _CURRENT or not can_fork_writers():
         return
     sys.stdout.flush()
     sys.stderr.flush()
     try:
         _CURRENT[:] = [WarmWriter(modules)]
     except OSError:  # no process to spare (EAGAIN, ENOMEM): the writers start after the simulation
-        yield
-        return
+        pass
+
+
+def draws_figures(arguments: Sequence[str]) -> bool:
+    """Whether a command line (``sys.argv[1:]``) asks for a design run that draws figures.
+
+    A first look, taken before the command line is parsed (typer, its options and their
+    checks are ≈ 0.2–0.4 s of a run's start): the ``design`` command without ``--no-figures``
+    or ``--help``. typer parses it properly next; where it refuses the line, the writer
+    started on this look is stopped (:func:`stop_unused`, from ``cli.leave``).
+    """
+    return bool(arguments) and arguments[0] == "design" and not {"--no-figures", "--help"} & set(arguments)
+
+
+def start_for(arguments: Sequence[str]) -> None:
+    """Start the design run's warm writer first thing, if ``arguments`` ask for one (:func:`draws_figures`).
+
+    Forked before the command imports typer and rich and parses its options, the writer
+    imports matplotlib and the writers while the command does all that too: the command's
+    start is otherwise the one part of a run with a core idle.
+    """
+    if draws_figures(arguments):
+        _start(DESIGN_WRITER_MODULES)
+
+
+@contextlib.contextmanager
+def warm_writer(modules: Sequence[str]) -> Iterator[None]:
+    """A warm writer importing ``modules`` for the block (the one :func:`start_for` started, if
+    any; else one forked now); stopped at the block's end if unused."""
+    _start(modules)
     try:
         yield
     finally:
-        unused = take_warm_writer()
-        if unused is not None:
-            unused.stop()
+        stop_unused()

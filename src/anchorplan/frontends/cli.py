@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import sys
+from typing import Any
 
 EXIT_INTERRUPTED = 130  # _app.EXIT_INTERRUPTED; defined here too, for before _app is imported
 
@@ -19,25 +20,43 @@ def _interrupted() -> None:
     sys.stderr.flush()
 
 
-try:
+def _commands() -> Any:
+    """The typer application with every command registered (imports typer, rich and the command modules)."""
     import importlib
     import importlib.util
 
     from anchorplan.frontends import _app, _cli_design  # noqa: F401  (_cli_design registers design, example, devices)
     from anchorplan.frontends import _cli_report  # noqa: F401  (registers report)
-    from anchorplan.frontends._app import app
 
     # calibrate / validate (measured data) live in their own module
     if importlib.util.find_spec("anchorplan.frontends._cli_measure") is not None:
         importlib.import_module("anchorplan.frontends._cli_measure")
-except KeyboardInterrupt:
-    _interrupted()
-    raise SystemExit(EXIT_INTERRUPTED) from None
+    return _app.app
+
+
+def __getattr__(name: str) -> Any:
+    # ``from anchorplan.frontends.cli import app``: the commands are imported when first asked for,
+    # so that main() can start the warm writer before it imports them
+    if name == "app":
+        return _commands()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def main() -> None:
-    """Run the CLI, then end the process (:func:`leave`): it never returns."""
+    """Run the CLI, then end the process (:func:`leave`): it never returns.
+
+    A design run that draws figures forks its warm writer first thing
+    (:func:`anchorplan.frontends._warm_writer.start_for`), before the commands are imported.
+    """
     code: object = 0
+    try:
+        from anchorplan.frontends import _warm_writer
+
+        _warm_writer.start_for(sys.argv[1:])
+        app = _commands()
+    except KeyboardInterrupt:  # while Python imports the commands
+        _interrupted()
+        leave(EXIT_INTERRUPTED)
     try:
         app()
     except KeyboardInterrupt:  # while typer builds the command tree
@@ -46,6 +65,8 @@ def main() -> None:
     except SystemExit as stop:
         # typer ends a Ctrl-C while it parses the arguments with a silent exit 130; a
         # command says so itself (_app.reports_input_errors)
+        from anchorplan.frontends import _app
+
         if stop.code == EXIT_INTERRUPTED and not _app.interruption_reported:
             _interrupted()
         code = stop.code
@@ -65,6 +86,9 @@ def leave(code: object) -> None:
     import contextlib
     import threading
 
+    from anchorplan.frontends._warm_writer import stop_unused
+
+    stop_unused()  # started for a command line that typer refused, or that ended before writing
     with contextlib.suppress(Exception):
         threading._shutdown()  # type: ignore[attr-defined]  (what Py_Finalize calls first)
     atexit._run_exitfuncs()

@@ -12,7 +12,7 @@ pair, and the screen accounts for them (docs/placement.md, "Sites").
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -20,7 +20,10 @@ from pydantic import BaseModel, ConfigDict, Field
 from anchorplan._errors import InputError
 from anchorplan.models._device import DeviceModel
 from anchorplan.models._scenario import Domain
-from anchorplan.placement._effects import PairEffects, check_effects
+
+if TYPE_CHECKING:  # the search's package imports numba: loaded where a search runs, not where its
+    # strategy is only registered (a figure writer asks the strategies for a scenario's candidates)
+    from anchorplan.placement._effects import PairEffects
 
 Face = Literal["x-min", "x-max", "y-min", "y-max", "floor", "ceiling", "point"]
 
@@ -131,6 +134,7 @@ def optimized(n_anchors: int, candidates, domain: Domain, *, context: SearchCont
     confirms them by Monte-Carlo and keeps the best simulated one.
     """
     from anchorplan.placement import search_placements
+    from anchorplan.placement._effects import check_effects
 
     settings = OptimizedOptions.model_validate(options)
     positions, labels = candidates.positions, np.asarray(candidates.planes, dtype=object)

@@ -21,7 +21,6 @@ import numpy as np
 from anchorplan.geometry import outside_hull, planarity
 from anchorplan.models._device import DeviceModel
 from anchorplan.models._scenario import Scenario, Target
-from anchorplan.ranging import ideal_ranges, lost_pairs
 from anchorplan.statistics import ecdf, ecdf_limits, error_summary, expanded_uncertainty_of_mean, localization_errors
 
 if TYPE_CHECKING:  # only annotated: importing _evaluate would load the solvers (and scipy.stats) for every reader of results
@@ -114,6 +113,10 @@ def anchor_visibility(environment, anchor_positions: np.ndarray, tag_positions: 
     n_in_range : (n_tags,) int array [-]
         Anchors that give a range (not lost: distance ≤ max_range, attenuation ≤ link_margin).
     """
+    # ranging's kernels import numba: loaded where a run scores, not where a result is only
+    # read (a figure writer imports this module for its labels)
+    from anchorplan.ranging import ideal_ranges, lost_pairs
+
     effects = environment.path_effects(anchor_positions, tag_positions)
     lost = lost_pairs(ideal_ranges(anchor_positions, tag_positions), effects.attenuation,
                       device.max_range, device.link_margin)
