@@ -183,7 +183,8 @@ BREAKDOWN = textwrap.dedent(
     heavy_imports = command.long_lived_imports
     @contextlib.contextmanager
     def marked_imports():
-        mark("arguments parsed" + (", warm writer forked" if "--no-figures" not in sys.argv else ""))
+        # with figures, the warm writer was forked before typer (cli.main, _warm_writer.start_for)
+        mark("typer imported, arguments parsed")
         with heavy_imports():
             yield
         mark("imports (pandas, numba, pydantic, anchorplan)")

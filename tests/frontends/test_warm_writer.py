@@ -224,3 +224,37 @@ def test_a_writer_started_for_a_command_line_that_typer_refuses_is_stopped(tmp_p
     pid = int(marker.read_text())  # started before typer looked at the line
     with pytest.raises(ProcessLookupError):  # stopped and reaped by the command before it ended
         os.kill(pid, 0)
+
+
+_REMEMBERED: dict[str, str] = {}
+
+
+def _remember(text: str) -> None:
+    _REMEMBERED["text"] = f"{text} {os.getpid()}"
+
+
+def _write_remembered(path: str) -> None:
+    with open(path, "w") as file:
+        file.write(_REMEMBERED.get("text", "nothing prepared"))
+
+
+@posix_only
+def test_preparations_run_in_the_writer_before_the_tasks_which_find_what_they_left(tmp_path, capfd):
+    writer = WarmWriter([])
+    assert writer.prepare([_fail, functools.partial(_remember, "prepared")])  # a failing one is passed over
+    target = tmp_path / "found.txt"
+    assert writer.run([functools.partial(_write_remembered, str(target)), functools.partial(time.sleep, 0)])
+    assert target.read_text() == f"prepared {writer.pid}"  # in the writer's own process, before the tasks
+    assert "this writer fails" not in capfd.readouterr().err
+    assert "text" not in _REMEMBERED  # not here
+    assert _reaped(writer.pid)
+
+
+@posix_only
+def test_a_preparation_that_would_fill_the_pipe_or_does_not_pickle_is_not_sent(tmp_path):
+    writer = WarmWriter([])
+    assert not writer.prepare([functools.partial(_remember, "x" * _warm_writer.PREPARE_LIMIT)])
+    assert not writer.prepare([lambda: None])
+    target = tmp_path / "found.txt"
+    assert writer.run([functools.partial(_write_remembered, str(target)), functools.partial(time.sleep, 0)])
+    assert target.read_text() == "nothing prepared"

@@ -82,8 +82,10 @@ def same_count_verdicts(x_rows: pd.DataFrame, y_rows: pd.DataFrame) -> pd.DataFr
         ``n_anchors``, ``normalized_error`` [-] and ``verdict`` (+1 x better, 0 compatible, −1 y better)
         for every N both have.
     """
-    x = by_anchors(x_rows).set_index("n_anchors")
-    y = by_anchors(y_rows).set_index("n_anchors")
+    # the three columns compared only: the rows hold every column of the combinations table
+    columns = ["n_anchors", "mean_error", "mean_error_expanded_uncertainty"]
+    x = by_anchors(x_rows[columns]).set_index("n_anchors")
+    y = by_anchors(y_rows[columns]).set_index("n_anchors")
     common = x.index.intersection(y.index)
     x, y = x.loc[common], y.loc[common]
     en, verdicts = comparison_verdicts(x["mean_error"].to_numpy(), x["mean_error_expanded_uncertainty"].to_numpy(),

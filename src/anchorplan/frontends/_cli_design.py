@@ -15,7 +15,7 @@ from rich.table import Column, Table
 from anchorplan._errors import RunError
 from anchorplan.frontends._app import app, console, report_interruption, reports_input_errors
 from anchorplan.frontends._imports import load_numba_registries, long_lived_imports
-from anchorplan.frontends._warm_writer import DESIGN_WRITER_MODULES, warm_writer
+from anchorplan.frontends._warm_writer import DESIGN_WRITER_MODULES, prepare, warm_writer
 
 DEFAULT_EXAMPLE = "paper-case-study"
 
@@ -110,7 +110,7 @@ def _design(scenario: Optional[str], out: Optional[Path], seed: Optional[int], s
             scheduler: Optional[str]) -> None:
     """The ``design`` command (see :func:`design`)."""
     with long_lived_imports():
-        from anchorplan.frontends.results import write_results
+        from anchorplan.frontends.results import WriterTask, write_results
         from anchorplan.models import load_scenario
         from anchorplan.pipeline import design as run_design
 
@@ -133,6 +133,10 @@ def _design(scenario: Optional[str], out: Optional[Path], seed: Optional[int], s
             resolve_solver(name)
         except InputError as exc:
             raise InputError(f"simulation.solvers[{index}]", name, exc.reason) from None
+    if figures:
+        # the fixed arrangements' layout figures depend on the scenario only: the warm writer
+        # draws them while this process loads the kernels and simulates
+        prepare([WriterTask("anchorplan.frontends.figures", "prepare_layout_figures", (loaded,))])
     folder = out or Path("anchorplan-results") / loaded.name
     partial = folder.with_name(folder.name + ".partial") if resume else None
     from anchorplan.frontends._guard import referenced_files, refuse_overwriting_inputs

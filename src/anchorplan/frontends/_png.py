@@ -44,9 +44,14 @@ def save_png(fig: Any, path: str | Path, tight: bool = False) -> Path:
     if tight:
         fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": COMPRESS_LEVEL}, bbox_inches="tight")
         return Path(path)
+    return write_png(render(fig), path, DPI)
+
+
+def render(fig: Any) -> np.ndarray:
+    """``fig`` drawn by the Agg renderer at :data:`DPI`: its RGBA pixels (height, width, 4), the canvas's own buffer."""
     canvas = _canvas(fig)
     canvas.draw()
-    return write_png(np.asarray(canvas.buffer_rgba()), path, DPI)
+    return np.asarray(canvas.buffer_rgba())
 
 
 class Backdrop:
@@ -113,6 +118,10 @@ class Backdrop:
 
     def save(self, path: str | Path) -> Path:
         """Draw the changing artists over the backdrop and write the PNG; returns ``path``."""
+        return write_png(self.render(), path, DPI)
+
+    def render(self) -> np.ndarray:
+        """Draw the changing artists over the backdrop; returns the canvas's RGBA pixels (height, width, 4)."""
         canvas = _canvas(self.figure)
         renderer = canvas.get_renderer()
         still: list[Any] = []
@@ -126,7 +135,7 @@ class Backdrop:
         else:
             pixels[...] = self._pixels
         self._draw(renderer, still)
-        return write_png(pixels, path, DPI)
+        return pixels
 
 
 def _chunk(kind: bytes, data: bytes) -> bytes:
@@ -135,7 +144,13 @@ def _chunk(kind: bytes, data: bytes) -> bytes:
 
 
 def write_png(rgba: np.ndarray, path: str | Path, dpi: float) -> Path:
-    """Write 8-bit RGBA pixels (height, width, 4) as a PNG file; returns ``path``.
+    """Write 8-bit RGBA pixels (height, width, 4) as a PNG file (:func:`encode_png`); returns ``path``."""
+    Path(path).write_bytes(encode_png(rgba, dpi))
+    return Path(path)
+
+
+def encode_png(rgba: np.ndarray, dpi: float) -> bytes:
+    """8-bit RGBA pixels (height, width, 4) as the bytes of a PNG file.
 
     Every row is stored unfiltered (filter type 0) and the stream compressed at
     :data:`COMPRESS_LEVEL`; the ``pHYs`` chunk holds ``dpi`` (as pixels per metre) and a
@@ -149,7 +164,7 @@ def write_png(rgba: np.ndarray, path: str | Path, dpi: float) -> Path:
     rows[:, 1:] = rgba.reshape(height, 4 * width)
     per_metre = round(dpi / 0.0254)
     software = f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/".encode("latin-1")
-    Path(path).write_bytes(
+    return (
         b"\x89PNG\r\n\x1a\n"
         + _chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0))  # 8 bits, RGBA, no interlace
         + _chunk(b"pHYs", struct.pack(">IIB", per_metre, per_metre, 1))
@@ -157,4 +172,3 @@ def write_png(rgba: np.ndarray, path: str | Path, dpi: float) -> Path:
         + _chunk(b"IDAT", zlib.compress(rows.data, COMPRESS_LEVEL))
         + _chunk(b"IEND", b"")
     )
-    return Path(path)

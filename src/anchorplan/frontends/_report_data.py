@@ -90,7 +90,9 @@ def load_results(folder: str | Path) -> ResultsFolder:
     if missing:
         raise InputError("RESULTS_DIR", str(folder), f"not a design results folder: missing {', '.join(missing)}")
     scenario_text = (folder / "scenario.yaml").read_text(encoding="utf-8")
-    scenario = Scenario.model_validate(yaml.safe_load(scenario_text))
+    # written by yaml.safe_dump (results.write_results): libyaml's safe parser, where PyYAML has it,
+    # reads it into the same objects ≈ 10 × faster than the pure-Python one
+    scenario = Scenario.model_validate(yaml.load(scenario_text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader)))  # noqa: S506
     summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
     errors = pd.read_parquet(folder / "errors.parquet")
     first = errors[errors["combination"] == errors["combination"].iloc[0]].sort_values("tag")

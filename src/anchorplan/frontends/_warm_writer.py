@@ -5,12 +5,16 @@ simulates (Python importing pandas, numba and pydantic; numba loading its cached
 and both cores busy after it (the figures, the tables and the report, side by side). Every
 writer process used to import matplotlib and the figure modules itself after the
 simulation, ≈ 0.3–0.4 s of CPU each on the busy part of the run. The warm writer is forked
-when the ``design`` command starts: it imports the writers on the idle core while the
-command itself imports and simulates, then waits. :func:`~anchorplan.frontends.results.run_side_by_side`
-hands it the writing tasks (pickled: :class:`~anchorplan.frontends.results.WriterTask`, a
-module and a function name each); it runs them side by side (forking from its warm state) and
-answers one byte. :func:`~anchorplan.frontends.results.side_by_side` hands them over first and
-waits last, so the command writes its tables and the report meanwhile.
+first thing (:func:`start_for`, from ``cli.main``, before typer is imported and the command line
+parsed; or when the ``design`` command starts): it imports the writers on the idle core while
+the command itself imports and simulates, then waits. The command may hand it preparation
+tasks first (:meth:`WarmWriter.prepare`: the layout figures, which depend on the scenario
+only), which it runs in its own process while the command simulates.
+:func:`~anchorplan.frontends.results.run_side_by_side` hands it the writing tasks (pickled:
+:class:`~anchorplan.frontends.results.WriterTask`, a module and a function name each); it runs
+them side by side (forking from its warm state, what it prepared included) and answers one
+byte. :func:`~anchorplan.frontends.results.side_by_side` hands them over first and waits last,
+so the command writes its tables and the report meanwhile.
 
 The process ignores Ctrl-C (the command answers it, and stops the writer first); it ends
 when its pipe closes (the command finished or died), and a SIGTERM stops it and every
@@ -30,6 +34,17 @@ import sys
 from typing import Callable, Iterator, Sequence
 
 _OK, _FAILED = b"\x00", b"\x01"
+
+#: Largest preparation message [bytes] sent (:meth:`WarmWriter.prepare`): below a pipe's buffer
+#: (64 KiB on Linux), so that sending never waits for the writer to read.
+PREPARE_LIMIT = 32768
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    """Write ``data`` to the file descriptor ``fd`` whole."""
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view):]
 
 
 class WarmWriter:
@@ -76,6 +91,33 @@ class WarmWriter:
         self.wait()
         return True
 
+    def prepare(self, tasks: list[Callable[[], object]]) -> bool:
+        """Hand the writer ``tasks`` to run in its own process, one after another, before the
+        writing tasks: drawing what depends on the scenario only while the command simulates
+        (kept in the writer's memory, for the writing tasks it forks later to find).
+
+        Returns at once; nothing is sent where the tasks do not pickle, or would not fit the
+        pipe's buffer (≥ :data:`PREPARE_LIMIT` bytes: the command never waits for the writer's
+        imports). A failing preparation is passed over: the writing task it was for draws
+        everything itself.
+
+        Returns
+        -------
+        bool
+            Whether the tasks were sent.
+        """
+        try:
+            payload = pickle.dumps(("prepare", tasks), protocol=pickle.HIGHEST_PROTOCOL)
+        except (pickle.PicklingError, TypeError, AttributeError):
+            return False
+        if len(payload) + 8 >= PREPARE_LIMIT or self._requests < 0:
+            return False
+        try:
+            _write_all(self._requests, struct.pack("<Q", len(payload)) + payload)
+        except BrokenPipeError:  # it ended early: start() finds out and says so
+            return False
+        return True
+
     def start(self, tasks: list[Callable[[], object]]) -> bool:
         """Hand ``tasks`` to the writer, which starts them side by side; returns at once.
 
@@ -86,7 +128,7 @@ class WarmWriter:
             runs there): run them here instead. True: call :meth:`wait` (or :meth:`stop`).
         """
         try:
-            payload = pickle.dumps(tasks, protocol=pickle.HIGHEST_PROTOCOL)
+            payload = pickle.dumps(("run", tasks), protocol=pickle.HIGHEST_PROTOCOL)
         except (pickle.PicklingError, TypeError, AttributeError):
             self.stop()
             return False
@@ -160,12 +202,20 @@ def _serve(requests: int, answers: int, modules: Sequence[str]) -> None:
         gc.freeze()
         gc.disable()
         with os.fdopen(requests, "rb") as pipe:
-            header = pipe.read(8)
-            if len(header) < 8:  # the command ended without writing: nothing to do
-                code = 0
-                return
-            (size,) = struct.unpack("<Q", header)
-            tasks = pickle.loads(pipe.read(size))
+            while True:
+                header = pipe.read(8)
+                if len(header) < 8:  # the command ended without writing: nothing to do
+                    code = 0
+                    return
+                (size,) = struct.unpack("<Q", header)
+                kind, tasks = pickle.loads(pipe.read(size))
+                if kind == "run":
+                    break
+                for task in tasks:  # "prepare": in this process, before the writing tasks fork from it
+                    try:
+                        task()
+                    except Exception:  # noqa: BLE001,S112  (an optimization only: the writing task draws it all)
+                        continue
         from anchorplan.frontends.results import run_side_by_side
 
         run_side_by_side(tasks)
@@ -204,6 +254,11 @@ def stop_unused() -> None:
     unused = take_warm_writer()
     if unused is not None:
         unused.stop()
+
+
+def prepare(tasks: list[Callable[[], object]]) -> bool:
+    """Hand the started warm writer preparation ``tasks`` (:meth:`WarmWriter.prepare`), if one was started."""
+    return _CURRENT[0].prepare(tasks) if _CURRENT else False
 
 
 def can_fork_writers() -> bool:

@@ -83,27 +83,41 @@ def write_comparisons(result: DesignResult, folder: str | Path, figures: bool = 
     - ``table_F-<ε_th>m_<arrangement>.csv`` / ``.md``: Tables IV–V, a column per context.
 
     When the run is the paper's case study (:func:`~anchorplan.analysis.is_paper_case_study`), also
-    ``folder/paper-comparison.md``. ``figures=False`` writes everything but the PNG files.
+    ``folder/paper-comparison.md``. ``figures=False`` writes everything but the PNG files. The two
+    halves, :func:`write_comparison_maps` and :func:`write_comparison_panels`, write separate files
+    (a design run draws them side by side).
 
     Returns
     -------
     list of Path
         The files written.
     """
-    folder = Path(folder)
-    out = folder / "comparisons"
-    out.mkdir(parents=True, exist_ok=True)
-    table = result.combinations
-    n_anchors = sorted(int(n) for n in table["n_anchors"].unique())
-    written: list[Path] = []
+    return write_comparison_maps(result, folder, figures) + write_comparison_panels(result, folder, figures)
+
+
+def _csv_writer(out: Path, written: list[Path]):
+    """``write_csv(data, stem)``: ``out/<stem>.csv`` without the index, its path added to ``written``."""
 
     def write_csv(data: pd.DataFrame, stem: str) -> None:
         path = out / f"{stem}.csv"
         data.to_csv(path, index=False)
         written.append(path)
 
+    return write_csv
+
+
+def write_comparison_maps(result: DesignResult, folder: str | Path, figures: bool = True) -> list[Path]:
+    """The first half of :func:`write_comparisons`: ``comparison[_<context>].png`` and the CSVs behind
+    them, and ``paper-comparison.md`` for the paper's case study; returns the files written."""
+    folder = Path(folder)
+    out = folder / "comparisons"
+    out.mkdir(parents=True, exist_ok=True)
+    table = result.combinations
+    n_anchors = sorted(int(n) for n in table["n_anchors"].unique())
+    written: list[Path] = []
+    write_csv = _csv_writer(out, written)
     if figures:
-        from anchorplan.frontends._comparison_figures import ComparisonFigure, plot_cdf_maps, plot_mean_error_panels, save
+        from anchorplan.frontends._comparison_figures import ComparisonFigure
 
     panels = comparison_panels(table)
     comparison = ComparisonFigure([(x, y) for x, y, _ in panels[0].maps], n_anchors) if figures else None
@@ -118,6 +132,25 @@ def write_comparisons(result: DesignResult, folder: str | Path, figures: bool = 
         if comparison is not None:
             title = f"{result.scenario.name}: arrangements compared" + (f", {context_label(context)}" if context else "")
             written.append(comparison.save([data for _, _, data in panel.maps], panel.mean, title, out / f"{stem}.png"))
+
+    if is_paper_case_study(result.scenario):
+        path = folder / "paper-comparison.md"
+        path.write_text(paper_comparison_markdown(result), encoding="utf-8")
+        written.append(path)
+    return written
+
+
+def write_comparison_panels(result: DesignResult, folder: str | Path, figures: bool = True) -> list[Path]:
+    """The second half of :func:`write_comparisons`: ``mean-error_by-<column>``, the F tables and
+    ``cdf-maps`` (PNG, CSV, Markdown); returns the files written."""
+    folder = Path(folder)
+    out = folder / "comparisons"
+    out.mkdir(parents=True, exist_ok=True)
+    table = result.combinations
+    written: list[Path] = []
+    write_csv = _csv_writer(out, written)
+    if figures:
+        from anchorplan.frontends._comparison_figures import plot_cdf_maps, plot_mean_error_panels, save
 
     for by, groups in mean_error_panels(table):
         write_csv(pd.concat([with_context(data, context) for context, data in groups], ignore_index=True),
@@ -146,11 +179,6 @@ def write_comparisons(result: DesignResult, folder: str | Path, figures: bool = 
                 for arrangement in dict.fromkeys(panel.arrangement for panel in cdf)]
         written.append(save(plot_cdf_maps(grid, target.coverage, f"{result.scenario.name}: empirical CDF of the error"),
                              out / "cdf-maps.png"))
-
-    if is_paper_case_study(result.scenario):
-        path = folder / "paper-comparison.md"
-        path.write_text(paper_comparison_markdown(result), encoding="utf-8")
-        written.append(path)
     return written
 
 

@@ -30,7 +30,7 @@ from anchorplan.analysis import (  # noqa: E402
     variant_label,
     varying_columns,
 )
-from anchorplan.frontends._png import DPI, TITLE_Y, Backdrop, _canvas, save_png  # noqa: E402,F401  (DPI: its historical home)
+from anchorplan.frontends._png import DPI, TITLE_Y, Backdrop, _canvas, encode_png, render, save_png  # noqa: E402,F401  (DPI: its historical home)
 from anchorplan.pipeline._result import DesignResult, threshold_label  # noqa: E402
 
 
@@ -185,15 +185,22 @@ def _perimeter_coordinate(points: np.ndarray, low: np.ndarray, high: np.ndarray,
 def arrangement_layouts(result: DesignResult) -> list[tuple[str, dict[int, np.ndarray]]]:
     """(title, {N: anchors (N, 3) [m]}) for every layout figure: one per fixed arrangement,
     one per (device, repeats) of a searched arrangement."""
+    return layout_figures(result.layouts, result.searched_layouts, len(result.scenario.simulation.repeats) > 1)
+
+
+def layout_figures(layouts: dict[tuple[str, int], np.ndarray], searched_layouts: dict[tuple[str, int, str, int], np.ndarray],
+                   several_repeats: bool) -> list[tuple[str, dict[int, np.ndarray]]]:
+    """(title, {N: anchors (N, 3) [m]}) for every layout figure of the fixed arrangements' ``layouts``
+    ({(arrangement, N): anchors}) and the ``searched_layouts`` ({(arrangement, N, device, repeats):
+    anchors}); ``several_repeats``: the run has more than one number of repeats (named in the titles)."""
     figures: list[tuple[str, dict[int, np.ndarray]]] = []
-    for arrangement in dict.fromkeys(name for name, _ in result.layouts):
-        figures.append((arrangement, {n: a for (name, n), a in result.layouts.items() if name == arrangement}))
+    for arrangement in dict.fromkeys(name for name, _ in layouts):
+        figures.append((arrangement, {n: a for (name, n), a in layouts.items() if name == arrangement}))
     searched: dict[tuple[str, str, int], dict[int, np.ndarray]] = {}
-    for (name, n, device, repeats), anchors in result.searched_layouts.items():
+    for (name, n, device, repeats), anchors in searched_layouts.items():
         searched.setdefault((name, device, repeats), {})[n] = anchors
-    several_repeats = len(result.scenario.simulation.repeats) > 1
-    for (name, device, repeats), layouts in searched.items():
-        figures.append((f"{name}_{device}" + (f"_{repeats}-repeats" if several_repeats else ""), layouts))
+    for (name, device, repeats), per_n in searched.items():
+        figures.append((f"{name}_{device}" + (f"_{repeats}-repeats" if several_repeats else ""), per_n))
     return figures
 
 
@@ -207,7 +214,7 @@ def plot_layouts(result: DesignResult, arrangement: str, layouts: dict[int, np.n
     """
     if layouts is None:
         layouts = {n: a for (name, n), a in result.layouts.items() if name == arrangement}
-    return LayoutFigure(result, sorted(layouts)).draw(arrangement, layouts)
+    return LayoutFigure(result.scenario, result.tag_positions, sorted(layouts)).draw(arrangement, layouts)
 
 
 class LayoutFigure:
@@ -218,14 +225,16 @@ class LayoutFigure:
 
     Parameters
     ----------
-    result : DesignResult
+    scenario : Scenario
+        Its name and its environment's bounds.
+    tag_positions : (n_tags, 3) array [m]
     counts : sequence of int
         The N of every strip, ascending.
     """
 
-    def __init__(self, result: DesignResult, counts: Sequence[int]) -> None:
-        self.result, self.counts = result, list(counts)
-        self.low, self.high = result.scenario.environment.bounds
+    def __init__(self, scenario: Any, tag_positions: np.ndarray, counts: Sequence[int]) -> None:
+        self.scenario, self.counts = scenario, list(counts)
+        self.low, self.high = scenario.environment.bounds
         height = self.high[2] - self.low[2]
         length_x, length_y = self.high[0] - self.low[0], self.high[1] - self.low[1]
         self.perimeter = 2 * (length_x + length_y)
@@ -254,8 +263,7 @@ class LayoutFigure:
         walls.set_yticks([])
         walls.set_xlabel("distance along the walls [m] (unrolled; height within each strip 0 … %g m)" % height)
         top.add_patch(Rectangle((self.low[0], self.low[1]), length_x, length_y, fill=False, edgecolor="0.4"))
-        top.scatter(result.tag_positions[:, 0], result.tag_positions[:, 1], s=3, color="tab:blue", alpha=0.3,
-                    label="tag points")
+        top.scatter(tag_positions[:, 0], tag_positions[:, 1], s=3, color="tab:blue", alpha=0.3, label="tag points")
         top.set_aspect("equal")
         top.set_xlabel("x [m]")
         top.set_ylabel("y [m]")
@@ -290,18 +298,22 @@ class LayoutFigure:
         drawn += [top.annotate(f"A{k + 1}", (p[0], p[1]), fontsize=6, xytext=(2, 2), textcoords="offset points")
                   for k, p in enumerate(largest)]
         self._drawn = drawn
-        self.title.set_text(f"{self.result.scenario.name}: arrangement '{arrangement}'")
+        self.title.set_text(f"{self.scenario.name}: arrangement '{arrangement}'")
         self.widened = _fit_width(self.figure, [self.title]) or self.widened
         return self.figure
 
-    def save(self, arrangement: str, layouts: dict[int, np.ndarray], path: str | Path) -> Path:
-        """:meth:`draw` and write the PNG, over the backdrop unless a long title widened the figure."""
+    def png(self, arrangement: str, layouts: dict[int, np.ndarray]) -> bytes:
+        """:meth:`draw` and encode the PNG, over the backdrop unless a long title widened the figure."""
         self.draw(arrangement, layouts)
-        return save_png(self.figure, path) if self.widened else self.backdrop.save(path)
+        return encode_png(render(self.figure) if self.widened else self.backdrop.render(), DPI)
 
 
 def save_design_figures(result: DesignResult, folder: str | Path) -> list[Path]:
-    """Write every design figure into ``folder`` as PNG; returns the paths."""
+    """Write every design figure into ``folder`` as PNG; returns the paths.
+
+    A layout figure drawn before the results existed (:func:`prepare_layout_figures`, in the
+    warm writer while the command simulates) is written as drawn then, when it shows the same.
+    """
     folder = Path(folder)
     written = []
 
@@ -313,12 +325,50 @@ def save_design_figures(result: DesignResult, folder: str | Path) -> list[Path]:
         save(plot_coverage_vs_anchors(result, threshold), f"coverage_vs_anchors_{threshold_label(threshold)}m.png")
     layout: LayoutFigure | None = None
     for title, layouts in arrangement_layouts(result):
-        if layout is None or layout.counts != sorted(layouts) or layout.widened:
-            layout = LayoutFigure(result, sorted(layouts))
-        written.append(layout.save(title, layouts, folder / f"layout_{slug(title)}.png"))
+        path = folder / f"layout_{slug(title)}.png"
+        drawn = _PREPARED_LAYOUTS.pop(_layout_key(result.scenario, result.tag_positions, title, layouts), None)
+        if drawn is None:
+            if layout is None or layout.counts != sorted(layouts) or layout.widened:
+                layout = LayoutFigure(result.scenario, result.tag_positions, sorted(layouts))
+            drawn = layout.png(title, layouts)
+        path.write_bytes(drawn)
+        written.append(path)
     if result.placement_search is not None:
         save(plot_screen_against_simulation(result), "placement_screen.png")
     return written
+
+
+#: Layout PNGs drawn before a run's results exist (:func:`prepare_layout_figures`): the file's
+#: bytes by :func:`_layout_key`, every input of the drawing; taken (and forgotten) when written.
+_PREPARED_LAYOUTS: dict[tuple, bytes] = {}
+
+
+def _layout_key(scenario: Any, tag_positions: np.ndarray, title: str, layouts: dict[int, np.ndarray]) -> tuple:
+    """Everything a layout figure shows: equal keys draw equal pixels (the drawing is deterministic)."""
+    low, high = (np.asarray(bound, float) for bound in scenario.environment.bounds)
+    anchors = tuple((n, np.asarray(layouts[n], float).tobytes()) for n in sorted(layouts))
+    return (scenario.name, low.tobytes(), high.tobytes(), np.asarray(tag_positions, float).tobytes(), title, anchors)
+
+
+def prepare_layout_figures(scenario: Any) -> None:
+    """Draw the fixed arrangements' layout figures of ``scenario`` now, before its run has results.
+
+    Their anchors and tag points depend on the scenario only, so the warm writer
+    (:mod:`anchorplan.frontends._warm_writer`) draws them on the core the command leaves idle
+    while it loads the kernels, instead of after the simulation, when every core draws;
+    :func:`save_design_figures` then writes them as drawn. Each is drawn as
+    :func:`save_design_figures` would draw it and kept by every input of the drawing, so a
+    run whose layouts or tag points came out otherwise (a seeded strategy, another seed)
+    finds none of them and draws its own.
+    """
+    from anchorplan.pipeline._layouts import anchor_layouts, tag_positions
+
+    tags = tag_positions(scenario)
+    layout: LayoutFigure | None = None
+    for title, layouts in layout_figures(anchor_layouts(scenario), {}, len(scenario.simulation.repeats) > 1):
+        if layout is None or layout.counts != sorted(layouts) or layout.widened:
+            layout = LayoutFigure(scenario, tags, sorted(layouts))
+        _PREPARED_LAYOUTS[_layout_key(scenario, tags, title, layouts)] = layout.png(title, layouts)
 
 
 def plot_screen_against_simulation(result: DesignResult) -> Figure:

@@ -351,7 +351,9 @@ def write_results(result: DesignResult, folder: str | Path, figures: bool = True
         # named, not imported: a warm writer (matplotlib imported there) runs them, and this
         # process never imports matplotlib; a run without figures never loads it anywhere.
         # They need the result only, so they start first and draw while the tables are written.
-        tasks = [WriterTask("anchorplan.frontends.comparisons", "write_comparisons", (result, staging), {"figures": figures}),
+        # the comparisons in two halves, so that no writer draws much longer than the others
+        tasks = [WriterTask("anchorplan.frontends.comparisons", "write_comparison_panels", (result, staging), {"figures": figures}),
+                 WriterTask("anchorplan.frontends.comparisons", "write_comparison_maps", (result, staging), {"figures": figures}),
                  WriterTask("anchorplan.frontends._heatmap_figures", "write_heatmaps", (result, staging), {"figures": figures})]
         if figures:
             tasks.append(WriterTask("anchorplan.frontends.figures", "save_design_figures", (result, staging)))
