@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 import sys
-from typing import Any
+from typing import Any, NoReturn
 
 EXIT_INTERRUPTED = 130  # _app.EXIT_INTERRUPTED; defined here too, for before _app is imported
 
@@ -73,7 +73,7 @@ def main() -> None:
     leave(code)
 
 
-def leave(code: object) -> None:
+def leave(code: object) -> NoReturn:
     """End the process with ``code`` (a :class:`SystemExit` code) once the command has finished.
 
     What an interpreter's normal exit does for others runs first: the non-daemon threads are
