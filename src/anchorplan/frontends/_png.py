@@ -24,12 +24,13 @@ TITLE_Y = 1.0
 
 
 def _canvas(fig: Any) -> Any:
-    """``fig``'s Agg canvas at :data:`DPI` (made once; the renderer it keeps is reused)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    """``fig``'s Agg canvas at :data:`DPI` (made once; the renderer it keeps is reused;
+    :func:`anchorplan.frontends._agg.canvas`: strings laid out once per process)."""
+    from anchorplan.frontends._agg import canvas
 
     if fig.get_dpi() != DPI:
         fig.set_dpi(DPI)
-    return fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    return canvas(fig)
 
 
 def save_png(fig: Any, path: str | Path, tight: bool = False) -> Path:
