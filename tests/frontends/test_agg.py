@@ -15,7 +15,8 @@ pytestmark = pytest.mark.skipif(not _agg.CACHES_TEXT, reason="this matplotlib la
 
 @pytest.fixture(autouse=True)
 def empty_caches():
-    for cache in (_agg.TextCachingRenderer._layouts, _agg.TextCachingRenderer._glyphs, _agg.TextCachingRenderer._metrics):
+    for cache in (_agg.TextCachingRenderer._layouts, _agg.TextCachingRenderer._glyphs, _agg.TextCachingRenderer._metrics,
+                  _agg.TextCachingRenderer._heights):
         cache.clear()
 
 
@@ -59,6 +60,9 @@ def test_strings_are_laid_out_once_and_glyphs_rendered_once_per_sub_pixel_offset
     layouts, glyphs, metrics = (len(c) for c in (_agg.TextCachingRenderer._layouts, _agg.TextCachingRenderer._glyphs,
                                                  _agg.TextCachingRenderer._metrics))
     assert layouts > 10 and glyphs > 50 and metrics > 10
+    # one font height per font size, not one per string drawn: the figure's texts 6-11 pt, the
+    # legend 7, the tick and axis labels 10 (font.size), the title 12 (axes.titlesize: large)
+    assert len(_agg.TextCachingRenderer._heights) == len({6, 7, 8, 9, 10, 11, 12})
     render(text_figure())  # the same strings at the same places: nothing new
     assert len(_agg.TextCachingRenderer._layouts) == layouts
     assert len(_agg.TextCachingRenderer._glyphs) == glyphs

@@ -29,10 +29,12 @@ import matplotlib
 import matplotlib.ft2font
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg, get_hinting_flag
+from matplotlib.font_manager import fontManager, get_font
 from matplotlib.ft2font import RenderMode
 
 #: Whether this matplotlib lays text out as :meth:`TextCachingRenderer.draw_text` does
-#: (3.11: ``FT2Font._layout`` and ``RendererAgg._draw_text_glyphs_and_boxes``).
+#: (3.11: ``FT2Font._layout``, ``RendererAgg._draw_text_glyphs_and_boxes`` and the renderer's
+#: ``_get_font_height_metrics`` hook of ``Text._get_layout``).
 CACHES_TEXT = (matplotlib.__version_info__[:2] == (3, 11)
                and hasattr(RendererAgg, "_draw_text_glyphs_and_boxes")
                and hasattr(matplotlib.ft2font.FT2Font, "_layout"))
@@ -44,6 +46,20 @@ def _font_key(prop: Any) -> int:
     return hash(prop)
 
 
+def _font_height_metrics(prop: Any, dpi: float) -> tuple[float | None, float | None, float | None]:
+    """Ascent, descent and line gap [px] of ``prop``'s font at ``dpi``, computed as matplotlib's
+    ``Text._get_layout`` does (OS/2 table, else hhea); (None, None, None) where neither is there."""
+    font = get_font(fontManager._find_fonts_by_props(prop))
+    for table_name, line_gap_key, ascent_key, descent_key in (("OS/2", "sTypoLineGap", "sTypoAscender", "sTypoDescender"),
+                                                              ("hhea", "lineGap", "ascent", "descent")):
+        table = font.get_sfnt_table(table_name)
+        if table is None:
+            continue
+        scale = 1 / font.get_sfnt_table("head")["unitsPerEm"] * prop.get_size_in_points() * dpi / 72
+        return table[ascent_key] * scale, -table[descent_key] * scale, table[line_gap_key] * scale
+    return None, None, None
+
+
 class TextCachingRenderer(RendererAgg):
     """matplotlib's Agg renderer with each string's layout and metrics kept for the process."""
 
@@ -52,6 +68,8 @@ class TextCachingRenderer(RendererAgg):
     #: (font file, face, size [pt], dpi, glyph, hinting flags, antialiased, angle [°], x and y
     #: modulo 1 px [1/64 px]) → (8-bit coverage, left and top [px] less the whole pixels of x and y)
     _glyphs: dict[tuple[Any, ...], tuple[np.ndarray, int, int]] = {}
+    #: (font key, dpi) → (ascent, descent, line gap) [px]
+    _heights: dict[tuple[Any, ...], tuple[float | None, float | None, float | None]] = {}
     #: (string, font key, dpi, hinting flags) → (width, height, descent) [px]
     _metrics: dict[tuple[Any, ...], tuple[float, float, float]] = {}
 
@@ -104,6 +122,17 @@ class TextCachingRenderer(RendererAgg):
             buffer, left, top = glyph
             # draw_text_image's y is downwards, at the bitmap's bottom side
             self._renderer.draw_text_image(buffer, left + (x64 >> 6), height - (top + (y64 >> 6)) + buffer.shape[0], 0, gc)
+
+    def _get_font_height_metrics(self, prop: Any) -> tuple[float | None, float | None, float | None]:
+        """Ascent, descent and line gap [px] of the font of ``prop``, once per (font, dpi): what
+        ``Text._get_layout`` otherwise reads from the font's OS/2 or hhea table on every draw
+        (its hook for renderers with font metrics of their own); (None, None, None) to let it
+        measure the font itself."""
+        key = (_font_key(prop), self.dpi)
+        metrics = self._heights.get(key)
+        if metrics is None:
+            metrics = self._heights[key] = _font_height_metrics(prop, self.dpi)
+        return metrics
 
     def get_text_width_height_descent(self, s: str, prop: Any, ismath: Any) -> tuple[float, float, float]:
         if ismath:
