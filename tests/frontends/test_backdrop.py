@@ -7,7 +7,7 @@ from PIL import Image
 
 import anchorplan as ap
 from anchorplan.analysis import comparison_panels, heatmaps
-from anchorplan.frontends import figures
+from anchorplan.frontends import _layout_figures, figures
 from anchorplan.frontends._comparison_figures import ComparisonFigure
 from anchorplan.frontends._heatmap_figures import HeatmapFigure, configuration_title, plan_drawing, scale_limits
 from anchorplan.frontends._png import Backdrop, save_png
@@ -100,9 +100,9 @@ def test_heat_maps_over_a_backdrop_match_fresh_figures(run, tmp_path):
 
 
 def test_layout_figures_over_a_backdrop_match_fresh_figures(run, tmp_path):
-    layouts = figures.arrangement_layouts(run)
+    layouts = _layout_figures.arrangement_layouts(run)
     assert len(layouts) == 2
-    reused = figures.LayoutFigure(run.scenario, run.tag_positions, sorted(layouts[0][1]))
+    reused = _layout_figures.LayoutFigure(run.scenario, run.tag_positions, sorted(layouts[0][1]))
     strips = counting_draws(reused.walls.xaxis)
     for i, (title, anchors) in enumerate(layouts):
         (tmp_path / f"reused{i}.png").write_bytes(reused.png(title, anchors))
@@ -115,21 +115,21 @@ def test_layout_figures_over_a_backdrop_match_fresh_figures(run, tmp_path):
 def test_layout_figures_drawn_before_the_results_are_the_ones_written(run, tmp_path, monkeypatch):
     # prepared from the scenario alone (as the warm writer does while the command simulates), they
     # are written as drawn then; a prepared figure that no longer matches the run is not used
-    figures._PREPARED_LAYOUTS.clear()
+    _layout_figures._PREPARED_LAYOUTS.clear()
     for name in ("drawn-after", "prepared"):
         (tmp_path / name).mkdir()
     figures.save_design_figures(run, tmp_path / "drawn-after")
-    figures.prepare_layout_figures(run.scenario)
-    assert len(figures._PREPARED_LAYOUTS) == 2
-    stale = next(iter(figures._PREPARED_LAYOUTS))
-    figures._PREPARED_LAYOUTS[stale[:-1] + ((stale[-1][0][0], b"another layout"),) + stale[-1][1:]] = b"not a PNG"
-    encode = figures.LayoutFigure.png
+    _layout_figures.prepare_layout_figures(run.scenario)
+    assert len(_layout_figures._PREPARED_LAYOUTS) == 2
+    stale = next(iter(_layout_figures._PREPARED_LAYOUTS))
+    _layout_figures._PREPARED_LAYOUTS[stale[:-1] + ((stale[-1][0][0], b"another layout"),) + stale[-1][1:]] = b"not a PNG"
+    encode = _layout_figures.LayoutFigure.png
     drawn_now = []
-    monkeypatch.setattr(figures.LayoutFigure, "png", lambda self, *a: drawn_now.append(a[0]) or encode(self, *a))
+    monkeypatch.setattr(_layout_figures.LayoutFigure, "png", lambda self, *a: drawn_now.append(a[0]) or encode(self, *a))
     figures.save_design_figures(run, tmp_path / "prepared")
     assert drawn_now == []  # both written as prepared
-    assert list(figures._PREPARED_LAYOUTS.values()) == [b"not a PNG"]  # taken when written; the stale one left
+    assert list(_layout_figures._PREPARED_LAYOUTS.values()) == [b"not a PNG"]  # taken when written; the stale one left
     for name in ("layout_configuration-1.png", "layout_configuration-2.png"):
         assert (tmp_path / "prepared" / name).read_bytes() == (tmp_path / "drawn-after" / name).read_bytes()
-    figures._PREPARED_LAYOUTS.clear()
+    _layout_figures._PREPARED_LAYOUTS.clear()
 

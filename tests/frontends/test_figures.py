@@ -6,7 +6,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from PIL import Image
 
 import anchorplan as ap
-from anchorplan.frontends import figures
+from anchorplan.frontends import _layout_figures, figures
 from anchorplan.frontends._png import DPI, save_png, write_png
 
 
@@ -30,7 +30,7 @@ def design_figures(result):
     yield "ecdf", figures.plot_ecdf_curves(result)
     for threshold in result.scenario.target.error_thresholds:
         yield f"coverage {threshold}", figures.plot_coverage_vs_anchors(result, threshold)
-    for title, layouts in figures.arrangement_layouts(result):
+    for title, layouts in _layout_figures.arrangement_layouts(result):
         yield f"layout {title}", figures.plot_layouts(result, title, layouts)
 
 

@@ -136,7 +136,7 @@ def _design(scenario: Optional[str], out: Optional[Path], seed: Optional[int], s
     if figures:
         # the fixed arrangements' layout figures depend on the scenario only: the warm writer
         # draws them while this process loads the kernels and simulates
-        prepare([WriterTask("anchorplan.frontends.figures", "prepare_layout_figures", (loaded,))])
+        prepare([WriterTask("anchorplan.frontends._layout_figures", "prepare_layout_figures", (loaded,))])
     folder = out or Path("anchorplan-results") / loaded.name
     partial = folder.with_name(folder.name + ".partial") if resume else None
     from anchorplan.frontends._guard import referenced_files, refuse_overwriting_inputs
