@@ -9,7 +9,8 @@ import anchorplan as ap
 from anchorplan.analysis import comparison_panels, heatmaps
 from anchorplan.frontends import _layout_figures, figures
 from anchorplan.frontends._comparison_figures import ComparisonFigure
-from anchorplan.frontends._heatmap_figures import HeatmapFigure, configuration_title, plan_drawing, scale_limits
+from anchorplan.frontends._heatmap_figures import HeatmapFigure, configuration_title, scale_limits
+from anchorplan.frontends._plan import plan_drawing
 from anchorplan.frontends._png import Backdrop, save_png
 
 

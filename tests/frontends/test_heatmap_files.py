@@ -10,7 +10,8 @@ from matplotlib.collections import QuadMesh
 
 import anchorplan as ap
 from anchorplan import analysis
-from anchorplan.frontends._heatmap_figures import HeatmapFigure, plan_drawing, plot_heatmap, write_heatmaps
+from anchorplan.frontends._heatmap_figures import HeatmapFigure, plot_heatmap, write_heatmaps
+from anchorplan.frontends._plan import plan_drawing
 
 def embedded_data(path):
     """The JSON block of a report.html."""
@@ -116,7 +117,8 @@ def small_site():
 def test_site_drawing_has_every_wall_opening_and_obstacle():
     from types import SimpleNamespace
 
-    from anchorplan.frontends._heatmap_figures import MATERIAL_COLOURS, candidate_places, plot_site_plan
+    from anchorplan.frontends._heatmap_figures import plot_site_plan
+    from anchorplan.frontends._plan import MATERIAL_COLOURS, candidate_places
 
     environment = small_site()
     scenario = SimpleNamespace(site=environment.site, environment=environment)
@@ -171,7 +173,7 @@ TINY_SITE = {
 
 
 def test_a_site_run_maps_the_anchor_counts_and_draws_its_walls(tmp_path):
-    from anchorplan.frontends._heatmap_figures import MATERIAL_COLOURS
+    from anchorplan.frontends._plan import MATERIAL_COLOURS
 
     result = ap.design(ap.Scenario.model_validate(TINY_SITE))
     folder = ap.write_results(result, tmp_path / "out", figures=True)

@@ -204,7 +204,8 @@ def heatmap_data(result: DesignResult, recommended: int) -> dict[str, Any]:
     localized) per configuration; ``plan``: the
     outline rings, walls, openings and obstacles (x, y) [m] to draw over them.
     """
-    from anchorplan.frontends._heatmap_figures import configuration_label, material_colours, plan_drawing, scale_limits
+    from anchorplan.frontends._heatmap_figures import configuration_label, scale_limits
+    from anchorplan.frontends._plan import material_colours, plan_drawing
 
     threshold = result.scenario.target.error_thresholds[0]
     maps = analysis.heatmaps(result.errors, result.combinations, recommended, threshold)
