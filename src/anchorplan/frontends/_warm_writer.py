@@ -40,6 +40,16 @@ _OK, _FAILED = b"\x00", b"\x01"
 PREPARE_LIMIT = 32768
 
 
+def _message(kind: str, tasks: list[Callable[[], object]]) -> bytes | None:
+    """One request to the writer: its length (8 bytes) and the pickled ``(kind, tasks)``;
+    None where the tasks do not pickle."""
+    try:
+        payload = pickle.dumps((kind, tasks), protocol=pickle.HIGHEST_PROTOCOL)
+    except (pickle.PicklingError, TypeError, AttributeError):
+        return None
+    return struct.pack("<Q", len(payload)) + payload
+
+
 def _write_all(fd: int, data: bytes) -> None:
     """Write ``data`` to the file descriptor ``fd`` whole."""
     view = memoryview(data)
@@ -106,14 +116,11 @@ class WarmWriter:
         bool
             Whether the tasks were sent.
         """
-        try:
-            payload = pickle.dumps(("prepare", tasks), protocol=pickle.HIGHEST_PROTOCOL)
-        except (pickle.PicklingError, TypeError, AttributeError):
-            return False
-        if len(payload) + 8 >= PREPARE_LIMIT or self._requests < 0:
+        message = _message("prepare", tasks)
+        if message is None or len(message) >= PREPARE_LIMIT or self._requests < 0:
             return False
         try:
-            _write_all(self._requests, struct.pack("<Q", len(payload)) + payload)
+            _write_all(self._requests, message)
         except BrokenPipeError:  # it ended early: start() finds out and says so
             return False
         return True
@@ -127,14 +134,13 @@ class WarmWriter:
             False if the tasks cannot be pickled or the writer is gone (it is stopped, nothing
             runs there): run them here instead. True: call :meth:`wait` (or :meth:`stop`).
         """
-        try:
-            payload = pickle.dumps(("run", tasks), protocol=pickle.HIGHEST_PROTOCOL)
-        except (pickle.PicklingError, TypeError, AttributeError):
+        message = _message("run", tasks)
+        if message is None:
             self.stop()
             return False
         try:
             with os.fdopen(self._take("_requests"), "wb") as pipe:
-                pipe.write(struct.pack("<Q", len(payload)) + payload)
+                pipe.write(message)
         except BrokenPipeError:  # it ended early (its imports failed, say; its traceback is shown)
             self.stop()
             return False

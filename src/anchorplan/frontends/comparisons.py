@@ -24,6 +24,7 @@ E_n = |m₁ − m₂| / √(U₁² + U₂²) ≤ 1.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Callable
 
 import pandas as pd
 
@@ -95,27 +96,28 @@ def write_comparisons(result: DesignResult, folder: str | Path, figures: bool = 
     return write_comparison_maps(result, folder, figures) + write_comparison_panels(result, folder, figures)
 
 
-def _csv_writer(out: Path, written: list[Path]):
-    """``write_csv(data, stem)``: ``out/<stem>.csv`` without the index, its path added to ``written``."""
+def _outputs(folder: str | Path) -> tuple[Path, Path, list[Path], Callable[[pd.DataFrame, str], None]]:
+    """``folder``, its ``comparisons`` subfolder (made), the list of files written and
+    ``write_csv(data, stem)``: ``comparisons/<stem>.csv`` without the index, added to the list."""
+    folder = Path(folder)
+    out = folder / "comparisons"
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
 
     def write_csv(data: pd.DataFrame, stem: str) -> None:
         path = out / f"{stem}.csv"
         data.to_csv(path, index=False)
         written.append(path)
 
-    return write_csv
+    return folder, out, written, write_csv
 
 
 def write_comparison_maps(result: DesignResult, folder: str | Path, figures: bool = True) -> list[Path]:
     """The first half of :func:`write_comparisons`: ``comparison[_<context>].png`` and the CSVs behind
     them, and ``paper-comparison.md`` for the paper's case study; returns the files written."""
-    folder = Path(folder)
-    out = folder / "comparisons"
-    out.mkdir(parents=True, exist_ok=True)
+    folder, out, written, write_csv = _outputs(folder)
     table = result.combinations
     n_anchors = sorted(int(n) for n in table["n_anchors"].unique())
-    written: list[Path] = []
-    write_csv = _csv_writer(out, written)
     if figures:
         from anchorplan.frontends._comparison_figures import ComparisonFigure
 
@@ -143,12 +145,8 @@ def write_comparison_maps(result: DesignResult, folder: str | Path, figures: boo
 def write_comparison_panels(result: DesignResult, folder: str | Path, figures: bool = True) -> list[Path]:
     """The second half of :func:`write_comparisons`: ``mean-error_by-<column>``, the F tables and
     ``cdf-maps`` (PNG, CSV, Markdown); returns the files written."""
-    folder = Path(folder)
-    out = folder / "comparisons"
-    out.mkdir(parents=True, exist_ok=True)
+    folder, out, written, write_csv = _outputs(folder)
     table = result.combinations
-    written: list[Path] = []
-    write_csv = _csv_writer(out, written)
     if figures:
         from anchorplan.frontends._comparison_figures import plot_cdf_maps, plot_mean_error_panels, save
 
