@@ -75,22 +75,43 @@ def test_strings_are_laid_out_once_and_glyphs_rendered_once_per_sub_pixel_offset
 
 
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="POSIX fork only")
-def test_a_forked_process_lays_its_strings_out_with_its_own_fonts():
+def test_a_forked_process_goes_on_with_its_parents_layouts_and_fonts():
+    # the fonts read their files from memory: parent and child load glyphs at the same time
+    # without sharing a file offset (matplotlib's own fonts, read through one open file, gave
+    # "invalid outline" errors or wrong glyphs here)
     expected = plain_pixels(text_figure())
     render(text_figure())
-    assert _agg.TextCachingRenderer._layouts
+    layouts = dict(_agg.TextCachingRenderer._layouts)
+    assert layouts
     read, write = os.pipe()
     pid = os.fork()
-    if pid == 0:  # the child: no layout of the parent's (its fonts are the parent's), the same pixels
-        ok = not _agg.TextCachingRenderer._layouts and bool(_agg.TextCachingRenderer._metrics)
-        ok = ok and np.array_equal(render(text_figure()), expected)
+    if pid == 0:  # the child: the parent's layouts, its glyphs rendered again, the same pixels
+        ok = _agg.TextCachingRenderer._layouts == layouts
+        for _ in range(3):
+            _agg.TextCachingRenderer._glyphs.clear()
+            _agg.TextCachingRenderer._metrics.clear()
+            ok = ok and np.array_equal(render(text_figure()), expected)
         os.write(write, b"1" if ok else b"0")
         os._exit(0)
     os.close(write)
+    for _ in range(3):  # meanwhile, the parent does the same
+        _agg.TextCachingRenderer._glyphs.clear()
+        _agg.TextCachingRenderer._metrics.clear()
+        assert np.array_equal(render(text_figure()), expected)
     with os.fdopen(read, "rb") as pipe:
         answer = pipe.read(1)
     os.waitpid(pid, 0)
     assert answer == b"1"
+
+
+def test_fonts_are_read_from_memory_once_per_file():
+    from matplotlib.font_manager import FontProperties
+
+    regular, bold = FontProperties(size=10), FontProperties(size=10, weight="bold")
+    font = _agg.memory_font(regular)
+    assert _agg.memory_font(FontProperties(size=7)) is font  # one font of any size (the renderer sets it)
+    assert _agg.memory_font(bold) is not font
+    assert font.family_name == "DejaVu Sans" and not isinstance(font.fname, str)  # a file object, not a path
 
 
 def test_without_the_cache_the_canvas_is_matplotlibs_own(monkeypatch):

@@ -9,9 +9,12 @@ renderer, so once per figure: ≈ 30 % of the figures' CPU. :class:`TextCachingR
 per process, a string's glyphs and their offsets, a glyph's bitmap per sub-pixel offset, and a
 string's width, height and descent, each keyed by everything it depends on (string, font
 properties, resolution, hinting flags, font features and language; for a bitmap the font
-file, glyph, rotation and the position modulo one pixel). A forked process keeps the bitmaps
-and metrics (arrays and numbers) and lays its strings out again: a layout holds the parent's
-FreeType fonts, which a child must not use. The pixels are those of matplotlib's own renderer
+file, glyph, rotation and the position modulo one pixel). Its fonts read their files from
+memory (:func:`memory_font`): FreeType loads every glyph it lays out, measures or renders,
+≈ 8 reads of the file each, and matplotlib's fonts read through a Python file object (25 µs
+a glyph, 7 µs from memory). Nor do they share a file offset with a forked process's, so a
+forked writer goes on with everything its parent laid out (matplotlib's own fonts cannot be
+used across a fork). The pixels are those of matplotlib's own renderer
 (tests/frontends/test_agg.py compares them; so do the byte comparisons of every bundled
 scenario's PNGs in benchmarks/README.md).
 
@@ -21,16 +24,20 @@ Only for the matplotlib releases whose ``RendererAgg.draw_text`` this mirrors
 
 from __future__ import annotations
 
+import functools
+import io
 import math
 import os
+import threading
 from typing import Any
 
 import matplotlib
 import matplotlib.ft2font
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg, get_hinting_flag
-from matplotlib.font_manager import fontManager, get_font
-from matplotlib.ft2font import RenderMode
+from matplotlib.cbook import _get_data_path
+from matplotlib.font_manager import FontPath, fontManager
+from matplotlib.ft2font import FT2Font, RenderMode
 
 #: Whether this matplotlib lays text out as :meth:`TextCachingRenderer.draw_text` does
 #: (3.11: ``FT2Font._layout``, ``RendererAgg._draw_text_glyphs_and_boxes`` and the renderer's
@@ -46,10 +53,60 @@ def _font_key(prop: Any) -> int:
     return hash(prop)
 
 
+#: a font file's path with every link resolved, as matplotlib keys its fonts (one lstat per
+#: component: cached, as matplotlib's own is)
+_real_path = functools.lru_cache(64)(os.path.realpath)
+
+
+@functools.lru_cache(64)
+def _file_bytes(path: str) -> bytes:
+    with open(path, "rb") as file:
+        return file.read()
+
+
+def _memory_face(path: str, face_index: int, **options: Any) -> FT2Font:
+    """An FT2Font reading its font file from memory: matplotlib's reads it through a Python
+    file object, ≈ 8 reads (seek, read) per glyph FreeType loads, 25 µs a glyph instead of 7;
+    and a forked process may go on using it (its reads share no file offset with the parent's)."""
+    source = io.BytesIO(_file_bytes(path))
+    source.name = path
+    return FT2Font(source, face_index=face_index, **options)
+
+
+@functools.lru_cache(64)
+def _memory_font(paths: tuple[tuple[str, int], ...], kerning_factor: int, last_resort: bool, thread: int) -> FT2Font:
+    """The font (with its fallbacks) that matplotlib's ``font_manager._get_font`` makes for
+    ``paths`` ((real path, face index) each), its files read from memory (:func:`_memory_face`)."""
+    (first_path, first_index), *rest = paths
+    fallbacks = [_memory_face(path, index, _kerning_factor=kerning_factor) for path, index in rest]
+    last_resort_path = _real_path(str(_get_data_path("fonts", "ttf", "LastResortHE-Regular.ttf")))
+    position = paths.index((last_resort_path, 0)) if (last_resort_path, 0) in paths else -1
+    if position < 0 and last_resort:
+        fallbacks.append(_memory_face(last_resort_path, 0, _kerning_factor=kerning_factor, _warn_if_used=True))
+        position = len(fallbacks)
+    font = _memory_face(first_path, first_index, _fallback_list=fallbacks, _kerning_factor=kerning_factor)
+    # the Last Resort font's Unicode charmap is empty (FreeType picks it): its first one, as matplotlib does
+    if position == 0:
+        font.set_charmap(0)
+    elif position > 0:
+        fallbacks[position - 1].set_charmap(0)
+    return font
+
+
+def memory_font(prop: Any) -> FT2Font:
+    """matplotlib's ``get_font`` of ``prop``'s font files, read from memory (:func:`_memory_font`)."""
+    paths = tuple((_real_path(entry.path), entry.face_index) if isinstance(entry, FontPath) else (_real_path(entry), 0)
+                  for entry in fontManager._find_fonts_by_props(prop))
+    font = _memory_font(paths, matplotlib.rcParams["text.kerning_factor"], matplotlib.rcParams["font.enable_last_resort"],
+                        threading.get_ident())
+    font._set_transform([[0x10000, 0], [0, 0x10000]], [0, 0])
+    return font
+
+
 def _font_height_metrics(prop: Any, dpi: float) -> tuple[float | None, float | None, float | None]:
     """Ascent, descent and line gap [px] of ``prop``'s font at ``dpi``, computed as matplotlib's
     ``Text._get_layout`` does (OS/2 table, else hhea); (None, None, None) where neither is there."""
-    font = get_font(fontManager._find_fonts_by_props(prop))
+    font = memory_font(prop)
     for table_name, line_gap_key, ascent_key, descent_key in (("OS/2", "sTypoLineGap", "sTypoAscender", "sTypoDescender"),
                                                               ("hhea", "lineGap", "ascent", "descent")):
         table = font.get_sfnt_table(table_name)
@@ -123,6 +180,13 @@ class TextCachingRenderer(RendererAgg):
             # draw_text_image's y is downwards, at the bitmap's bottom side
             self._renderer.draw_text_image(buffer, left + (x64 >> 6), height - (top + (y64 >> 6)) + buffer.shape[0], 0, gc)
 
+    def _prepare_font(self, font_prop: Any) -> FT2Font:
+        """:meth:`RendererAgg._prepare_font` with the font read from memory (:func:`memory_font`)."""
+        font = memory_font(font_prop)
+        font.clear()
+        font.set_size(font_prop.get_size_in_points(), self.dpi)
+        return font
+
     def _get_font_height_metrics(self, prop: Any) -> tuple[float | None, float | None, float | None]:
         """Ascent, descent and line gap [px] of the font of ``prop``, once per (font, dpi): what
         ``Text._get_layout`` otherwise reads from the font's OS/2 or hhea table on every draw
@@ -142,13 +206,6 @@ class TextCachingRenderer(RendererAgg):
         if metrics is None:
             metrics = self._metrics[key] = super().get_text_width_height_descent(s, prop, ismath)
         return metrics
-
-
-if hasattr(os, "register_at_fork"):
-    # a forked process must not render with its parent's FreeType fonts (they share the parent's
-    # FT_Library and file offsets; matplotlib empties its own font cache on fork for that reason):
-    # the layouts, which hold those fonts, go too; the bitmaps and metrics (arrays, numbers) stay
-    os.register_at_fork(after_in_child=TextCachingRenderer._layouts.clear)
 
 
 class TextCachingCanvas(FigureCanvasAgg):
