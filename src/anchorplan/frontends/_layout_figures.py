@@ -147,6 +147,14 @@ class LayoutFigure:
         return encode_png(render(self.figure) if self.widened else self.backdrop.render(), DPI)
 
 
+def _reusable(layout: LayoutFigure | None, scenario: Any, tag_positions: np.ndarray,
+              layouts: dict[int, np.ndarray]) -> LayoutFigure:
+    """``layout`` if it can draw ``layouts`` next (the same N, not widened by a long title), else a new one."""
+    if layout is None or layout.counts != sorted(layouts) or layout.widened:
+        return LayoutFigure(scenario, tag_positions, sorted(layouts))
+    return layout
+
+
 def write_layout_figures(result: DesignResult, folder: Path) -> list[Path]:
     """Write every layout figure of ``result`` into ``folder`` as PNG; returns the paths.
 
@@ -159,8 +167,7 @@ def write_layout_figures(result: DesignResult, folder: Path) -> list[Path]:
         path = folder / f"layout_{slug(title)}.png"
         drawn = _PREPARED_LAYOUTS.pop(_layout_key(result.scenario, result.tag_positions, title, layouts), None)
         if drawn is None:
-            if layout is None or layout.counts != sorted(layouts) or layout.widened:
-                layout = LayoutFigure(result.scenario, result.tag_positions, sorted(layouts))
+            layout = _reusable(layout, result.scenario, result.tag_positions, layouts)
             drawn = layout.png(title, layouts)
         path.write_bytes(drawn)
         written.append(path)
@@ -195,6 +202,5 @@ def prepare_layout_figures(scenario: Any) -> None:
     tags = tag_positions(scenario)
     layout: LayoutFigure | None = None
     for title, layouts in layout_figures(anchor_layouts(scenario), {}, len(scenario.simulation.repeats) > 1):
-        if layout is None or layout.counts != sorted(layouts) or layout.widened:
-            layout = LayoutFigure(scenario, tags, sorted(layouts))
+        layout = _reusable(layout, scenario, tags, layouts)
         _PREPARED_LAYOUTS[_layout_key(scenario, tags, title, layouts)] = layout.png(title, layouts)

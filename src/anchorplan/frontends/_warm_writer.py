@@ -138,15 +138,18 @@ class WarmWriter:
         if message is None:
             self.stop()
             return False
+        requests = self._take("_requests")
         try:
-            with os.fdopen(self._take("_requests"), "wb") as pipe:
-                pipe.write(message)
+            _write_all(requests, message)  # then closed: the writer reads no further request
         except BrokenPipeError:  # it ended early (its imports failed, say; its traceback is shown)
             self.stop()
             return False
         except BaseException:
             self.stop()
             raise
+        finally:
+            with contextlib.suppress(OSError):  # -1: never opened here
+                os.close(requests)
         return True
 
     def wait(self) -> None:
