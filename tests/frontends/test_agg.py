@@ -86,13 +86,16 @@ def test_a_forked_process_goes_on_with_its_parents_layouts_and_fonts():
     read, write = os.pipe()
     pid = os.fork()
     if pid == 0:  # the child: the parent's layouts, its glyphs rendered again, the same pixels
-        ok = _agg.TextCachingRenderer._layouts == layouts
-        for _ in range(3):
-            _agg.TextCachingRenderer._glyphs.clear()
-            _agg.TextCachingRenderer._metrics.clear()
-            ok = ok and np.array_equal(render(text_figure()), expected)
-        os.write(write, b"1" if ok else b"0")
-        os._exit(0)
+        ok = False
+        try:  # whatever happens, it ends here (not in pytest's copy) and answers
+            ok = _agg.TextCachingRenderer._layouts == layouts
+            for _ in range(3):
+                _agg.TextCachingRenderer._glyphs.clear()
+                _agg.TextCachingRenderer._metrics.clear()
+                ok = ok and np.array_equal(render(text_figure()), expected)
+        finally:
+            os.write(write, b"1" if ok else b"0")
+            os._exit(0)
     os.close(write)
     for _ in range(3):  # meanwhile, the parent does the same
         _agg.TextCachingRenderer._glyphs.clear()

@@ -258,3 +258,107 @@ def test_a_preparation_that_would_fill_the_pipe_or_does_not_pickle_is_not_sent(t
     target = tmp_path / "found.txt"
     assert writer.run([functools.partial(_write_remembered, str(target)), functools.partial(time.sleep, 0)])
     assert target.read_text() == "nothing prepared"
+
+
+def _touch(path: str) -> None:
+    open(path, "w").close()
+
+
+def _busy_in_weakref_callbacks(marker: str, seconds: float) -> None:
+    # as importlib runs a weakref callback on every import: a signal's handler, run between two
+    # bytecodes, then runs inside the callback nearly always, where an exception it raises is
+    # printed and dropped
+    import weakref
+
+    class Thing:
+        pass
+
+    def spin(_reference: object) -> None:
+        end = time.monotonic() + 0.05
+        while time.monotonic() < end:
+            pass
+
+    _touch(marker)
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        thing = Thing()
+        reference = weakref.ref(thing, spin)  # noqa: F841  (alive until the thing dies)
+        del thing
+
+
+def _wait_for(path, seconds: float = 60.0) -> None:
+    deadline = time.monotonic() + seconds
+    while not path.exists():
+        assert time.monotonic() < deadline, f"{path.name} never appeared"
+        time.sleep(0.01)
+
+
+def _stopped_within(writer: WarmWriter, seconds: float) -> bool:
+    """Whether ``writer.stop()`` returns within ``seconds`` [s]; a stop that would wait for ever
+    is ended here (the writer killed), so that the test fails rather than hangs."""
+    import threading
+
+    stopper = threading.Thread(target=writer.stop)
+    stopper.start()
+    stopper.join(seconds)
+    if stopper.is_alive():
+        os.kill(writer.pid, signal.SIGKILL)
+        stopper.join()
+        return False
+    return True
+
+
+@posix_only
+def test_a_writer_stopped_inside_a_weakref_callback_ends_at_once(tmp_path, capfd):
+    # CI hung here: a design refused at once stopped a writer that was still importing, the
+    # SIGTERM's SystemExit was dropped in importlib's callback, and the writer waited for a
+    # request while the command waited for the writer
+    marker = tmp_path / "busy"
+    writer = WarmWriter([])
+    assert writer.prepare([functools.partial(_busy_in_weakref_callbacks, str(marker), 30.0)])
+    _wait_for(marker)
+    assert _stopped_within(writer, 2.0)
+    assert _reaped(writer.pid)
+    assert "Exception ignored" not in capfd.readouterr().err
+
+
+@posix_only
+def test_a_writer_that_ignores_sigterm_ends_when_its_pipe_closes(tmp_path):
+    marker = tmp_path / "ignoring"
+    writer = WarmWriter([])
+    assert writer.prepare([functools.partial(signal.signal, signal.SIGTERM, signal.SIG_IGN),
+                           functools.partial(_touch, str(marker))])
+    _wait_for(marker)
+    assert _stopped_within(writer, _warm_writer.STOP_GRACE / 2)  # not killed: it read the pipe's end
+    assert _reaped(writer.pid)
+
+
+@posix_only
+def test_a_writer_still_there_after_the_grace_is_killed(tmp_path, monkeypatch):
+    monkeypatch.setattr(_warm_writer, "STOP_GRACE", 0.3)
+    marker = tmp_path / "stuck"
+    writer = WarmWriter([])
+    assert writer.prepare([functools.partial(signal.signal, signal.SIGTERM, signal.SIG_IGN),
+                           functools.partial(_touch, str(marker)), functools.partial(time.sleep, 60)])
+    _wait_for(marker)
+    assert _stopped_within(writer, 5.0)
+    assert _reaped(writer.pid)
+
+
+def _write_sigterm_state(path: str) -> None:
+    with open(path, "w") as file:
+        file.write(f"{signal.getsignal(signal.SIGTERM) is signal.SIG_DFL} "
+                   f"{signal.SIGTERM in signal.pthread_sigmask(signal.SIG_BLOCK, [])} {os.getpid()}")
+
+
+@posix_only
+def test_the_writers_a_writer_forks_end_at_once_on_sigterm(tmp_path):
+    # the default action and not blocked: what the warm writer's handler relies on when it
+    # stops them (terminate, then join); the command's own mask is left as it was
+    paths = [tmp_path / f"{k}.txt" for k in range(3)]
+    writer = WarmWriter([])
+    assert writer.run([functools.partial(_write_sigterm_state, str(p)) for p in paths])
+    states = [p.read_text().split() for p in paths]
+    assert states[0][0] == "False" and int(states[0][2]) == writer.pid  # the writer itself: its handler
+    assert [state[:2] for state in states[1:]] == [["True", "False"]] * 2
+    assert signal.SIGTERM not in signal.pthread_sigmask(signal.SIG_BLOCK, [])

@@ -18,7 +18,9 @@ so the command writes its tables and the report meanwhile.
 
 The process ignores Ctrl-C (the command answers it, and stops the writer first); it ends
 when its pipe closes (the command finished or died), and a SIGTERM stops it and every
-writer it started.
+writer it started at once (:func:`_stop_on_sigterm`). :meth:`WarmWriter.stop` closes the pipe
+before it signals, and kills a writer that has not ended after :data:`STOP_GRACE` seconds: a
+stop never waits on the writer's cooperation.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ import pickle
 import signal
 import struct
 import sys
+import time
 from typing import Callable, Iterator, Sequence
 
 _OK, _FAILED = b"\x00", b"\x01"
@@ -38,6 +41,11 @@ _OK, _FAILED = b"\x00", b"\x01"
 #: Largest preparation message [bytes] sent (:meth:`WarmWriter.prepare`): below a pipe's buffer
 #: (64 KiB on Linux), so that sending never waits for the writer to read.
 PREPARE_LIMIT = 32768
+
+#: How long [s] :meth:`WarmWriter.stop` waits for the writer to end on SIGTERM before it kills
+#: it (SIGKILL): the writer's handler runs between two bytecodes of its main thread, so a
+#: writer stuck in C code (a lock its parent held when it forked, say) never runs it.
+STOP_GRACE = 5.0
 
 
 def _message(kind: str, tasks: list[Callable[[], object]]) -> bytes | None:
@@ -173,15 +181,23 @@ class WarmWriter:
             raise RuntimeError("writing figures failed in a worker process")
 
     def stop(self) -> None:
-        """Stop the writer and every writer it started; wait for it."""
-        with contextlib.suppress(ProcessLookupError):
-            os.kill(self.pid, signal.SIGTERM)
-        with contextlib.suppress(ChildProcessError):
-            os.waitpid(self.pid, 0)
+        """Stop the writer and every writer it started; wait for it.
+
+        The pipes close first, so that a writer waiting for a request ends at their end even
+        where it never acts on the SIGTERM; one still there after :data:`STOP_GRACE` seconds is
+        killed.
+        """
         for name in ("_requests", "_answers"):
             fd = self._take(name)
             if fd >= 0:
                 os.close(fd)
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(self.pid, signal.SIGTERM)
+        if not _reaped_within(self.pid, STOP_GRACE):
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(self.pid, signal.SIGKILL)
+            with contextlib.suppress(ChildProcessError):
+                os.waitpid(self.pid, 0)
 
     def _take(self, name: str) -> int:
         """A pipe end, handed over once (closed by its taker; -1 afterwards)."""
@@ -190,8 +206,40 @@ class WarmWriter:
         return fd
 
 
+def _reaped_within(pid: int, seconds: float) -> bool:
+    """Whether the child ``pid`` ends (and is reaped here) within ``seconds`` [s]; True if it is not a child."""
+    deadline, pause = time.monotonic() + seconds, 0.0005
+    while True:
+        try:
+            ended, _ = os.waitpid(pid, os.WNOHANG)
+        except ChildProcessError:
+            return True
+        if ended or time.monotonic() >= deadline:
+            return bool(ended)
+        time.sleep(pause)
+        pause = min(2 * pause, 0.02)
+
+
 def _stop_on_sigterm(signum: int, frame: object) -> None:
-    raise SystemExit(128 + signum)  # unwinds run_side_by_side, which stops its own children
+    """The writer's SIGTERM: stop the writers it forked, then end, at once.
+
+    Not by raising SystemExit: a handler runs between two bytecodes of whatever Python code
+    runs then, and an exception raised inside a weakref callback or a ``__del__`` is printed
+    and dropped. importlib runs such a callback on every import, so a writer stopped while it
+    imported went on, waited for a request that never came, and its command waited for it
+    (a CI run hung so). The forked writers end at once on SIGTERM
+    (:func:`~anchorplan.frontends.results.side_by_side` forks them with it blocked, so that
+    none is forked and not yet known here).
+    """
+    try:
+        process = sys.modules.get("multiprocessing.process")  # not imported: nothing was forked
+        children = process.active_children() if process is not None else []
+        for child in children:
+            child.terminate()
+        for child in children:
+            child.join()
+    finally:
+        os._exit(128 + signum)  # no unwinding: the command discards what this process was writing
 
 
 def _serve(requests: int, answers: int, modules: Sequence[str]) -> None:
@@ -229,8 +277,6 @@ def _serve(requests: int, answers: int, modules: Sequence[str]) -> None:
 
         run_side_by_side(tasks)
         code = 0
-    except SystemExit:
-        pass  # stopped by the command (SIGTERM): it reports what happened
     except BaseException:  # noqa: BLE001  (a failing task: reported to the command as a failure)
         import traceback
 

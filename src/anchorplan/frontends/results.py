@@ -226,11 +226,15 @@ def replace_folder(folder: str | Path, fill: Callable[[Path], None]) -> Path:
 
 def _quiet_on_ctrl_c(task: Callable[[], object]) -> None:
     """A forked writer: Ctrl-C reaches the whole process group, but only the parent answers
-    it (one line); a child would print a traceback of its own."""
+    it (one line); a child would print a traceback of its own. SIGTERM, which its parent sends
+    to stop it, ends it at once (not a handler copied from a warm writer), and is unblocked
+    (:func:`side_by_side` forks with it blocked)."""
     import gc
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGTERM})
     # a short-lived child: the cyclic collector would scan matplotlib's artists (reference
     # cycles, all alive until the figure is written) again and again and free nothing worth
     # having (≈ 0.1 s of CPU per group of figures); the process ends after the task
@@ -274,6 +278,7 @@ def side_by_side(tasks: list[Callable[[], object]]) -> Iterator[None]:
     no child may be started), the tasks run here, one after another, before the block.
     """
     import multiprocessing
+    import signal
 
     from anchorplan.frontends._warm_writer import can_fork_writers, take_warm_writer
 
@@ -295,18 +300,27 @@ def side_by_side(tasks: list[Callable[[], object]]) -> Iterator[None]:
         return
     context = multiprocessing.get_context("fork")
     children = [context.Process(target=_quiet_on_ctrl_c, args=(task,)) for task in tasks]
-    for child in children:
-        child.start()
+    started: list[multiprocessing.process.BaseProcess] = []
     try:
+        # a warm writer stopped now (SIGTERM) stops the children it knows of: blocked until
+        # every one is started and known, so that none is forked and then missed
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
+        try:
+            for child in children:
+                child.start()
+                started.append(child)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
         yield
-        for child in children:
+        for child in started:
             child.join()
     except BaseException:
-        # Ctrl-C or a failure, here or while waiting: the staging folder is discarded next, so
-        # every child is stopped (and waited for) first, or it would write into a deleted folder
-        for child in children:
+        # Ctrl-C or a failure (a fork refused, say), here or while waiting: the staging folder
+        # is discarded next, so every child is stopped (and waited for) first, or it would
+        # write into a deleted folder
+        for child in started:
             child.terminate()
-        for child in children:
+        for child in started:
             child.join()
         raise
     failed = [child.exitcode for child in children if child.exitcode != 0]
