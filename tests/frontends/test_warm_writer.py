@@ -362,3 +362,25 @@ def test_the_writers_a_writer_forks_end_at_once_on_sigterm(tmp_path):
     assert states[0][0] == "False" and int(states[0][2]) == writer.pid  # the writer itself: its handler
     assert [state[:2] for state in states[1:]] == [["True", "False"]] * 2
     assert signal.SIGTERM not in signal.pthread_sigmask(signal.SIG_BLOCK, [])
+
+
+@posix_only
+def test_ctrl_c_while_the_writer_ends_after_its_answer_still_reaps_it(tmp_path, monkeypatch):
+    # the writer has answered and is exiting (a few ms for a large process): Ctrl-C lands in
+    # the command's waitpid; the writer must not outlive the command unreaped
+    real_waitpid, interrupted = os.waitpid, []
+
+    def interrupted_once(pid: int, options: int):
+        if options == 0 and not interrupted:
+            interrupted.append(pid)
+            raise KeyboardInterrupt
+        return real_waitpid(pid, options)
+
+    writer = WarmWriter([])
+    assert writer.start([functools.partial(_write, str(tmp_path / "a.txt"), "a")])
+    monkeypatch.setattr(os, "waitpid", interrupted_once)
+    with pytest.raises(KeyboardInterrupt):
+        writer.wait()
+    monkeypatch.undo()
+    assert interrupted == [writer.pid]
+    assert _reaped(writer.pid)

@@ -171,12 +171,13 @@ class WarmWriter:
         try:
             with os.fdopen(self._take("_answers"), "rb") as pipe:
                 answer = pipe.read(1)
+            os.waitpid(self.pid, 0)
         except BaseException:
             # Ctrl-C (or a failure) while the writer writes: the staging folder is deleted next,
-            # so the writer and the processes it forked are stopped (and waited for) first
+            # so the writer and the processes it forked are stopped (and waited for) first; or
+            # while it ends, after its answer: it is reaped all the same
             self.stop()
             raise
-        os.waitpid(self.pid, 0)
         if answer != _OK:
             raise RuntimeError("writing figures failed in a worker process")
 
