@@ -55,3 +55,31 @@ def test_report_rewrites_its_file_whole_or_not_at_all(tmp_path, monkeypatch):
     write_whole(target, "new report")
     assert target.read_text(encoding="utf-8") == "new report"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report.html"]
+
+
+def test_ctrl_c_while_writing_says_what_the_results_folder_holds(tmp_path, tiny_data, monkeypatch):
+    import yaml
+
+    from anchorplan.frontends import results
+    from anchorplan.frontends.cli import app
+
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(yaml.safe_dump(tiny_data))
+    out = tmp_path / "results"
+    command = ["design", str(scenario), "--out", str(out), "--no-figures", "--no-report"]
+    real_write_results = results.write_results
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(results, "write_results", interrupted)
+    for expected in (f"interrupted while writing: nothing written to {out}",  # none there yet
+                     f"interrupted while writing: {out} holds its complete old results or the new ones"):
+        outcome = CliRunner().invoke(app, command)
+        assert outcome.exit_code == 130, outcome.output
+        lines = [line for line in outcome.output.splitlines() if line.strip()]
+        assert lines[-1].startswith(expected) and "Traceback" not in outcome.output, outcome.output
+        assert "rerun the same command" in lines[-1]
+        monkeypatch.setattr(results, "write_results", real_write_results)
+        assert CliRunner().invoke(app, command).exit_code == 0  # an earlier folder for the second round
+        monkeypatch.setattr(results, "write_results", interrupted)

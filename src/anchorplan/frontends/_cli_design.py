@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import os
 import time
 from pathlib import Path
 from typing import Optional
@@ -197,8 +198,10 @@ def _design(scenario: Optional[str], out: Optional[Path], seed: Optional[int], s
     try:
         write_results(result, folder, figures=figures, report=report)
     except KeyboardInterrupt:
-        raise report_interruption(f"[yellow]interrupted[/] while writing: {escape(str(folder))} holds its complete "
-                                  "old results or the new ones, never a mix — rerun the same command to finish") from None
+        # the swap puts an old folder back where it is interrupted (results.swap_in): absent is never written
+        state = (f"{escape(str(folder))} holds its complete old results or the new ones, never a mix" if os.path.lexists(folder)
+                 else f"nothing written to {escape(str(folder))}")
+        raise report_interruption(f"[yellow]interrupted[/] while writing: {state} — rerun the same command to finish") from None
     if partial is not None:
         import shutil
 
