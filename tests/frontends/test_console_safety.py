@@ -62,5 +62,5 @@ def test_the_cli_module_loads_no_numerics_so_ctrl_c_at_start_up_meets_its_handle
     code = ("import sys, anchorplan.frontends.cli; "
             "print(sorted(m for m in ('numpy', 'pandas', 'numba', 'scipy') if m in sys.modules))")
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, (src, os.environ.get("PYTHONPATH")))))
-    loaded = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    loaded = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True, timeout=120)
     assert loaded.stdout.strip() == "[]"

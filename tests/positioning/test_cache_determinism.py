@@ -29,5 +29,5 @@ def test_a_cold_cache_and_a_warm_one_give_identical_positions(tmp_path):
                    "PYTHONPATH": os.pathsep.join([str(Path(__file__).resolve().parents[2] / "src"),
                                                   os.environ.get("PYTHONPATH", "")])}
     for name in ("cold.npy", "warm.npy"):  # the first compiles and writes the cache, the second loads it
-        subprocess.run([sys.executable, "-c", SCRIPT, str(tmp_path / name)], check=True, env=environment)
+        subprocess.run([sys.executable, "-c", SCRIPT, str(tmp_path / name)], check=True, env=environment, timeout=900)
     np.testing.assert_array_equal(np.load(tmp_path / "cold.npy"), np.load(tmp_path / "warm.npy"))
